@@ -33,8 +33,24 @@ fn python() -> Option<PathBuf> {
     }
 }
 
-fn python_venv() -> Result<PathBuf, String> {
-    static PY: OnceLock<Result<PathBuf, String>> = OnceLock::new();
+/// Why the Python participant cannot run here.
+#[derive(Debug, Clone, Copy)]
+enum NoPython {
+    Venv,
+    Package,
+}
+
+impl std::fmt::Display for NoPython {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            NoPython::Venv => "`python3 -m venv` failed",
+            NoPython::Package => "the PyPI package iceoryx2==0.10.0 cannot be installed here",
+        })
+    }
+}
+
+fn python_venv() -> Result<PathBuf, NoPython> {
+    static PY: OnceLock<Result<PathBuf, NoPython>> = OnceLock::new();
     PY.get_or_init(|| {
         let venv = bin_dir().join("py-venv");
         let py = venv.join("bin").join("python");
@@ -54,14 +70,14 @@ fn python_venv() -> Result<PathBuf, String> {
             .status()
             .is_ok_and(|s| s.success());
         if !made {
-            return Err("`python3 -m venv` failed".to_string());
+            return Err(NoPython::Venv);
         }
         let installed = Command::new(&py)
             .args(["-m", "pip", "install", "--quiet", "iceoryx2==0.10.0"])
             .status()
             .is_ok_and(|s| s.success());
         if !installed || !ok(&py) {
-            return Err("the PyPI package iceoryx2==0.10.0 cannot be installed here".to_string());
+            return Err(NoPython::Package);
         }
         Ok(py)
     })

@@ -70,13 +70,18 @@ impl Profile {
     }
 }
 
+/// A token of a data line that is not a finite number.
+#[derive(Debug, thiserror::Error)]
+#[error("not a finite number: {0:?}")]
+struct NotANumber(String);
+
 /// Numbers of a data line: whitespace, comma or semicolon separated.
-fn numbers(line: &str) -> Result<Vec<f64>, String> {
+fn numbers(line: &str) -> Result<Vec<f64>, NotANumber> {
     line.split(|c: char| c.is_whitespace() || c == ',' || c == ';')
         .filter(|t| !t.is_empty())
         .map(|t| match t.parse::<f64>() {
             Ok(v) if v.is_finite() => Ok(v),
-            _ => Err(format!("not a finite number: {t:?}")),
+            _ => Err(NotANumber(t.to_string())),
         })
         .collect()
 }
@@ -94,7 +99,7 @@ fn parse_two_column(path: &Path, name: &str, text: &str, kind: ProfileKind) -> R
         let nums = numbers(line).map_err(|p| ProfileError::Line {
             file: path.into(),
             line: i + 1,
-            problem: p,
+            problem: p.to_string(),
         })?;
         if nums.len() < 2 {
             return Err(ProfileError::Line {
@@ -142,7 +147,7 @@ fn parse_simpack(path: &Path, name: &str, text: &str, kind: ProfileKind) -> Resu
             continue;
         }
         if in_points {
-            let nums = numbers(line).map_err(|p| lerr(ln, p))?;
+            let nums = numbers(line).map_err(|p| lerr(ln, p.to_string()))?;
             if nums.len() < 2 {
                 return Err(lerr(ln, format!("expected y z [weight], found {} numbers", nums.len())));
             }

@@ -37,3 +37,15 @@ pub fn check_speed(model: &'static str, speed: f64) -> Result<(), ContactError> 
         Err(ContactError::NoSpeed { model, speed })
     }
 }
+
+/// Errors of one wheel–rail solve ([`crate::wheel_rail`]): a solver's or the geometry's, and
+/// the contact they happened at.
+#[derive(Debug, thiserror::Error)]
+pub enum PatchError {
+    #[error(transparent)]
+    Solver(#[from] ContactError),
+    #[error(transparent)]
+    Geometry(#[from] crate::geometry::GeometryError),
+    #[error("contact {contact}: {source}")]
+    AtContact { contact: u8, source: Box<PatchError> },
+}

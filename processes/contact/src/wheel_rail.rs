@@ -93,7 +93,7 @@ use railcosim_shared::{
 };
 
 use crate::bem::{BemContact, BemSettings};
-use crate::error::ContactError;
+use crate::error::{ContactError, PatchError};
 use crate::fastsim::{FastsimSolution, fastsim};
 use crate::geometry::{GeometryError, RailPlacement, Side, WheelPlacement, WheelsetGeometry};
 use crate::grid::{ContactFrame, GapField, Grid};
@@ -369,7 +369,7 @@ impl WheelRailContact {
         ctx: &Kin,
         contact_angle: f64,
         rolling_radius: f64,
-    ) -> Result<Option<(PatchOut, Solved)>, String> {
+    ) -> Result<Option<(PatchOut, Solved)>, PatchError> {
         let delta = -field.gap.iter().cloned().fold(f64::INFINITY, f64::min);
         if !(delta > 0.0) {
             return Ok(None);
@@ -380,9 +380,7 @@ impl WheelRailContact {
         // components replace the kinematic ones.
         let ov = self.settings.creep_override;
         let creep = ov.apply(ctx.creepage(&f, f.origin));
-        let sol = self.bem[slot]
-            .solve(&field, NormalSpec::Approach(0.0), creep, speed, self.settings.mu)
-            .map_err(|e| e.to_string())?;
+        let sol = self.bem[slot].solve(&field, NormalSpec::Approach(0.0), creep, speed, self.settings.mu)?;
         if !(sol.fn_ > 0.0) {
             return Ok(None);
         }
@@ -432,7 +430,7 @@ impl WheelRailContact {
     /// exactly the single region the two become when the ridge goes below zero, so the force
     /// and moment are continuous in the pose through every birth, merge and split of a patch.
     /// More than [`MAX_PATCHES`] regions: the ones with the largest integrated interpenetration.
-    fn solve_regions(&mut self, ctx: &Kin, found: &Regions) -> Result<Vec<PatchOut>, String> {
+    fn solve_regions(&mut self, ctx: &Kin, found: &Regions) -> Result<Vec<PatchOut>, PatchError> {
         let mut idx: Vec<usize> = (0..found.regions.len()).collect();
         if idx.len() > MAX_PATCHES {
             idx.sort_by(|&a, &b| found.regions[b].weight.total_cmp(&found.regions[a].weight));
@@ -575,9 +573,9 @@ impl WheelRailContact {
         region: &Region,
         slot: usize,
         wall: Option<(Vector3<f64>, Vector3<f64>)>,
-    ) -> Result<Option<(PatchOut, Solved)>, String> {
+    ) -> Result<Option<(PatchOut, Solved)>, PatchError> {
         match self.settings.model {
-            PatchModel::Fastsim => self.region_patch(ctx, region).map_err(|e| e.to_string()),
+            PatchModel::Fastsim => Ok(self.region_patch(ctx, region)?),
             PatchModel::Bem => {
                 let Some(mut frame) = self.reference_frame(ctx, region) else {
                     return Ok(None);
@@ -903,7 +901,10 @@ impl ContactModel for WheelRailContact {
         };
         let mut outs = self
             .solve_regions(&kin, &found)
-            .map_err(|e| format!("contact {contact}: {e}"))?;
+            .map_err(|source| PatchError::AtContact {
+                contact,
+                source: Box::new(source),
+            })?;
         for out in &mut outs {
             out.patch.point[0] += x_w;
         }
