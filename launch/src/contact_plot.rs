@@ -19,7 +19,7 @@ use railcosim_contact::grid::Grid;
 use railcosim_contact::tangential::ElementState;
 use railcosim_shared::Distribution;
 
-use crate::plot::{AxisFormat, MAX_TICKS, ticks};
+use crate::plot::{AxisFormat, MAX_TICKS, draw_axes, ticks};
 
 /// Colour of the traction arrows of elements in slip (adhesion: black).
 const SLIP_ARROW: RGBColor = RGBColor(200, 40, 0);
@@ -262,19 +262,12 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, m: &PatchMap, title: &
         .y_label_area_size(50)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(err)?;
-    let (fx, fy) = (AxisFormat::new(x0, x1, MAX_TICKS), AxisFormat::new(y0, y1, MAX_TICKS));
-    let (xt, yt) = (fx.title("x, rolling direction (mm)"), fy.title("y, lateral (mm)"));
-    let (xf, yf) = (|v: &f64| fx.label(*v), |v: &f64| fy.label(*v));
-    ch.configure_mesh()
-        .x_labels(MAX_TICKS)
-        .y_labels(MAX_TICKS)
-        .x_label_formatter(&xf)
-        .y_label_formatter(&yf)
-        .x_desc(xt.as_str())
-        .y_desc(yt.as_str())
-        .disable_mesh()
-        .draw()
-        .map_err(err)?;
+    draw_axes(
+        &mut ch,
+        (x0, x1, "x, rolling direction (mm)"),
+        (y0, y1, "y, lateral (mm)"),
+        false,
+    )?;
     let rect = |ix: usize, iy: usize| {
         let (x, y) = m.centre(ix, iy);
         [

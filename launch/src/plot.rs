@@ -11,6 +11,7 @@ use std::sync::Once;
 
 use anyhow::{Context, anyhow};
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 static FONT: Once = Once::new();
@@ -245,6 +246,37 @@ pub fn colour_map(t: f64) -> RGBColor {
     RGBColor(c(0), c(1), c(2))
 }
 
+/// Draws a chart's tick labels and axis titles, each axis in the unit and scale its range asks
+/// for ([`AxisFormat`]), with a light grid or none. An axis is `(from, to, title)`.
+pub(crate) fn draw_axes<DB: DrawingBackend>(
+    cc: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    x: (f64, f64, &str),
+    y: (f64, f64, &str),
+    grid: bool,
+) -> anyhow::Result<()> {
+    let (fx, fy) = (
+        AxisFormat::new(x.0, x.1, MAX_TICKS),
+        AxisFormat::new(y.0, y.1, MAX_TICKS),
+    );
+    let (xt, yt) = (fx.title(x.2), fy.title(y.2));
+    let (xf, yf) = (|v: &f64| fx.label(*v), |v: &f64| fy.label(*v));
+    let mut mesh = cc.configure_mesh();
+    mesh.x_labels(MAX_TICKS)
+        .y_labels(MAX_TICKS)
+        .x_label_formatter(&xf)
+        .y_label_formatter(&yf)
+        .x_desc(xt.as_str())
+        .y_desc(yt.as_str())
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 16));
+    if grid {
+        mesh.light_line_style(RGBColor(235, 235, 235));
+    } else {
+        mesh.disable_mesh();
+    }
+    mesh.draw().map_err(err)
+}
+
 fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow!("plot: {e:?}")
 }
@@ -387,21 +419,7 @@ fn draw_chart_into<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Ch
         .y_label_area_size(65)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(err)?;
-    let (fx, fy) = (AxisFormat::new(x0, x1, MAX_TICKS), AxisFormat::new(y0, y1, MAX_TICKS));
-    let (xt, yt) = (fx.title(&chart.x_label), fy.title(&chart.y_label));
-    let (xf, yf) = (|v: &f64| fx.label(*v), |v: &f64| fy.label(*v));
-    cc.configure_mesh()
-        .x_labels(MAX_TICKS)
-        .y_labels(MAX_TICKS)
-        .x_label_formatter(&xf)
-        .y_label_formatter(&yf)
-        .x_desc(xt.as_str())
-        .y_desc(yt.as_str())
-        .label_style(("sans-serif", 14))
-        .axis_desc_style(("sans-serif", 16))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(err)?;
+    draw_axes(&mut cc, (x0, x1, &chart.x_label), (y0, y1, &chart.y_label), true)?;
     for (i, s) in chart.series.iter().enumerate() {
         let colour = s.rgb.unwrap_or(PALETTE[s.colour.unwrap_or(i) % PALETTE.len()]);
         let pts: Vec<(f64, f64)> = s
@@ -472,21 +490,7 @@ fn draw_heat<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, map: &HeatMap) ->
         .y_label_area_size(65)
         .build_cartesian_2d(xa..xb, ya..yb)
         .map_err(err)?;
-    let (fx, fy) = (AxisFormat::new(xa, xb, MAX_TICKS), AxisFormat::new(ya, yb, MAX_TICKS));
-    let (xt, yt) = (fx.title(&map.x_label), fy.title(&map.y_label));
-    let (xf, yf) = (|v: &f64| fx.label(*v), |v: &f64| fy.label(*v));
-    cc.configure_mesh()
-        .disable_mesh()
-        .x_labels(MAX_TICKS)
-        .y_labels(MAX_TICKS)
-        .x_label_formatter(&xf)
-        .y_label_formatter(&yf)
-        .x_desc(xt.as_str())
-        .y_desc(yt.as_str())
-        .label_style(("sans-serif", 14))
-        .axis_desc_style(("sans-serif", 16))
-        .draw()
-        .map_err(err)?;
+    draw_axes(&mut cc, (xa, xb, &map.x_label), (ya, yb, &map.y_label), false)?;
     let t = |v: f64| (v - vmin) / (vmax - vmin);
     cc.draw_series((0..map.ny).flat_map(|iy| {
         (0..map.nx).map(move |ix| {

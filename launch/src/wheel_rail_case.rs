@@ -125,10 +125,7 @@ pub fn solve(r: &Section<'_>, plot: Option<&Path>) -> anyhow::Result<Value> {
             nominal_radius: layout.nominal_radius,
             ..Default::default()
         };
-        let rail = RailState {
-            cant: track.cant,
-            ..Default::default()
-        };
+        let rail = RailState::at_rest(track.cant);
         contact
             .solve(0, contact_id, &w, &rail, speed)
             .map_err(anyhow::Error::msg)

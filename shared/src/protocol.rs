@@ -99,6 +99,22 @@ pub struct WheelState {
     pub flex: [f64; FLEX_SLOTS],
 }
 
+impl WheelState {
+    /// A wheel of a rigid wheelset rolling forward at `speed` (m/s) on its nominal radius
+    /// `nominal_radius` (m) without creep: frame A at `origin` with `angles`, moving along +x,
+    /// spin rate speed / r0, no deformation.
+    pub fn rolling(origin: [f64; 3], angles: [f64; 3], speed: f64, nominal_radius: f64) -> Self {
+        WheelState {
+            origin,
+            angles,
+            velocity: [speed, 0.0, 0.0],
+            spin_rate: speed / nominal_radius,
+            nominal_radius,
+            ..Default::default()
+        }
+    }
+}
+
 /// All wheels' kinematics at step n, published by the vehicle.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
@@ -141,6 +157,17 @@ pub struct RailState {
     pub cant: f64,
     /// Reserved for modal deformation data of flexible rails.
     pub flex: [f64; FLEX_SLOTS],
+}
+
+impl RailState {
+    /// A rail section at rest in its nominal place, inclined toward the track centre by `cant`
+    /// (a slope, 1/40 = 0.025).
+    pub fn at_rest(cant: f64) -> Self {
+        RailState {
+            cant,
+            ..Default::default()
+        }
+    }
 }
 
 /// All rail sections' kinematics at step n, published by the track.

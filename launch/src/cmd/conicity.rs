@@ -131,14 +131,8 @@ pub fn conicity(args: &ConicityArgs) -> anyhow::Result<f64> {
         );
     } else {
         println!(
-            "{} on {} (cant {:.4} rad, gauge {:.1} mm, back-to-back {:.1} mm, r0 {:.1} mm, e0 {:.1} mm)",
-            g.wheel.name,
-            g.rail.name,
-            g.track.cant.atan(),
-            g.track.gauge * 1e3,
-            g.wheelset.back_to_back * 1e3,
-            r0 * 1e3,
-            e0 * 1e3
+            "{}",
+            pair_line(&g, &format!("r0 {:.1} mm, e0 {:.1} mm", r0 * 1e3, e0 * 1e3))
         );
     }
     match &main {

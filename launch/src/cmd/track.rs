@@ -44,6 +44,28 @@ pub fn dispatch(cmd: &TrackCmd) -> anyhow::Result<()> {
     }
 }
 
+/// The section mesh and the output format, common to the track commands.
+#[derive(Debug, Args)]
+pub struct MeshAndOutput {
+    /// Target element size of the section mesh, mm (3 to 40)
+    #[arg(long, default_value_t = 10.0)]
+    pub mesh_mm: f64,
+    /// Print the results as JSON on stdout instead of the summary
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl MeshAndOutput {
+    /// The target element size in m, refused outside 3 to 40 mm.
+    fn mesh_size(&self) -> anyhow::Result<f64> {
+        let mm = self.mesh_mm;
+        if !(3.0..=40.0).contains(&mm) {
+            bail!("--mesh-mm {mm} is out of range (expected 3 to 40 mm)");
+        }
+        Ok(mm * 1e-3)
+    }
+}
+
 /// `railcosim track static [--load N] [--at above|between] [--json]`
 #[derive(Debug, Args)]
 pub struct StaticArgs {
@@ -56,12 +78,8 @@ pub struct StaticArgs {
     /// Sleepers on the ring
     #[arg(long, default_value_t = 128)]
     pub sleepers: usize,
-    /// Target element size of the section mesh, mm
-    #[arg(long, default_value_t = 10.0)]
-    pub mesh_mm: f64,
-    /// Print the results as JSON on stdout instead of the summary
-    #[arg(long)]
-    pub json: bool,
+    #[command(flatten)]
+    pub out: MeshAndOutput,
 }
 
 /// `railcosim track frf [--sleepers N|all] [--at above|between] [--direction vertical|lateral]
@@ -86,12 +104,8 @@ pub struct FrfArgs {
     /// Number of frequencies (logarithmically spaced)
     #[arg(long, default_value_t = 200)]
     pub points: usize,
-    /// Target element size of the section mesh, mm
-    #[arg(long, default_value_t = 10.0)]
-    pub mesh_mm: f64,
-    /// Print the results as JSON on stdout instead of the summary
-    #[arg(long)]
-    pub json: bool,
+    #[command(flatten)]
+    pub out: MeshAndOutput,
     /// Draw the receptance (PNG and SVG) into this directory
     #[arg(long)]
     pub plot: Option<PathBuf>,
@@ -106,15 +120,13 @@ fn parse_at(s: &str) -> At {
 }
 
 /// The flexible track of `sleepers` with its modes (3 kHz) from the cache.
-pub(crate) fn ring_track(sleepers: usize, mesh_mm: f64) -> anyhow::Result<(RingTrack, rail_modes::SectionModel)> {
-    if !(3.0..=40.0).contains(&mesh_mm) {
-        bail!("--mesh-mm {mesh_mm} is out of range (expected 3 to 40 mm)");
-    }
+/// `mesh_size` is the section mesh's target element size, m.
+pub(crate) fn ring_track(sleepers: usize, mesh_size: f64) -> anyhow::Result<(RingTrack, rail_modes::SectionModel)> {
     if !(16..=1024).contains(&sleepers) {
         bail!("--sleepers {sleepers} is out of range (expected 16 to 1024)");
     }
     let params = ModesParams {
-        mesh_size: mesh_mm * 1e-3,
+        mesh_size,
         sleepers,
         ..Default::default()
     };
@@ -135,7 +147,7 @@ pub fn static_cmd(a: &StaticArgs) -> anyhow::Result<()> {
     if !(a.load > 0.0 && a.load <= 1e6) {
         bail!("--load {} N is out of range (expected > 0 and <= 1e6 N)", a.load);
     }
-    let (track, model) = ring_track(a.sleepers, a.mesh_mm)?;
+    let (track, model) = ring_track(a.sleepers, a.out.mesh_size()?)?;
     let at = parse_at(&a.at);
     let s = track.statics(a.load, at);
     let lateral = track.static_lateral(a.load, at);
@@ -157,7 +169,7 @@ pub fn static_cmd(a: &StaticArgs) -> anyhow::Result<()> {
         "lateral_deflection_m": lateral,
         "lateral_stiffness_n_per_m": a.load / lateral,
     });
-    if a.json {
+    if a.out.json {
         println!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());
     }
@@ -221,7 +233,7 @@ pub fn frf_cmd(a: &FrfArgs) -> anyhow::Result<()> {
         .collect();
     let mut results = vec![];
     for &n in &counts {
-        let (track, _) = ring_track(n, a.mesh_mm)?;
+        let (track, _) = ring_track(n, a.out.mesh_size()?)?;
         let h: Vec<_> = freqs.iter().map(|&f| track.receptance(loading, at, f)).collect();
         results.push((n, h));
     }
@@ -239,7 +251,7 @@ pub fn frf_cmd(a: &FrfArgs) -> anyhow::Result<()> {
             crate::plot::line_chart(&dir.join(format!("frf_{}_{}.{ext}", a.direction, a.at)), &c)?;
         }
     }
-    if a.json {
+    if a.out.json {
         let mut arr = vec![];
         for (n, h) in &results {
             arr.push(json!({
@@ -298,12 +310,8 @@ pub struct RailModesArgs {
     /// Sleepers on the ring (ring length = sleepers × 0.6 m)
     #[arg(long, default_value_t = 128)]
     pub sleepers: usize,
-    /// Target element size of the section mesh, mm
-    #[arg(long, default_value_t = 10.0)]
-    pub mesh_mm: f64,
-    /// Print the results as JSON on stdout instead of the summary
-    #[arg(long)]
-    pub json: bool,
+    #[command(flatten)]
+    pub out: MeshAndOutput,
     /// Draw the mode shapes (PNG and SVG) into this directory (default wavelength 2.4 m)
     #[arg(long)]
     pub plot: Option<PathBuf>,
@@ -338,16 +346,14 @@ pub fn rail_modes_cmd(a: &RailModesArgs) -> anyhow::Result<()> {
     if !(a.max_freq >= 10.0 && a.max_freq <= 10000.0) {
         bail!("--max-freq {} Hz is out of range (expected 10 to 10000 Hz)", a.max_freq);
     }
-    if !(a.mesh_mm >= 3.0 && a.mesh_mm <= 40.0) {
-        bail!("--mesh-mm {} is out of range (expected 3 to 40 mm)", a.mesh_mm);
-    }
+    let mesh_size = a.out.mesh_size()?;
     if let Some(w) = a.wavelength
         && !(w > 0.05 && w <= 1000.0)
     {
         bail!("--wavelength {w} m is out of range (expected 0.05 to 1000 m)");
     }
     let params = ModesParams {
-        mesh_size: a.mesh_mm * 1e-3,
+        mesh_size,
         sleepers: a.sleepers,
         max_freq: a.max_freq,
         ..Default::default()
@@ -420,7 +426,7 @@ pub fn rail_modes_cmd(a: &RailModesArgs) -> anyhow::Result<()> {
     if let Some(dir) = &a.plot {
         plot_shapes(dir, &model, a.wavelength.unwrap_or(2.4), a.max_freq)?;
     }
-    if a.json {
+    if a.out.json {
         println!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());
     }
@@ -537,8 +543,10 @@ mod tests {
             wavelength: Some(2.4),
             max_freq: 1e6,
             sleepers: 16,
-            mesh_mm: 20.0,
-            json: true,
+            out: MeshAndOutput {
+                mesh_mm: 20.0,
+                json: true,
+            },
             plot: None,
         };
         let e = rail_modes_cmd(&a).unwrap_err().to_string();

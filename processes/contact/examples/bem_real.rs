@@ -4,6 +4,7 @@
 //! `REPS=4000` repeats the warm solves over the steps (for `perf record`).
 use railcosim_contact::bem::{BemContact, BemSettings, Solver};
 use railcosim_contact::geometry::{Side, WheelsetGeometry};
+use railcosim_contact::grid::GapField;
 use railcosim_contact::interpenetration::{PatchOptions, wheelset_patches};
 use railcosim_contact::normal::{NormalSpec, SolverControl};
 use railcosim_contact::tangential::Creepage;
@@ -64,19 +65,23 @@ fn main() -> anyhow::Result<()> {
     set.normal_control.tol = 1e-4;
     set.tangential_control.tol = 1e-4;
     let mut bem = BemContact::new(set)?;
-    let mut times = Vec::new();
-    for (k, (f, phi)) in fields.iter().enumerate() {
-        let t0 = Instant::now();
-        let s = bem.solve(
+    // One steady-rolling solve at the wheel's approach with the spin of the field alone.
+    let spin_solve = |bem: &mut BemContact, f: &GapField, phi: f64| {
+        bem.solve(
             f,
             NormalSpec::Approach(0.0),
             Creepage {
-                phi: *phi,
+                phi,
                 ..Default::default()
             },
             v,
             0.3,
-        )?;
+        )
+    };
+    let mut times = Vec::new();
+    for (k, (f, phi)) in fields.iter().enumerate() {
+        let t0 = Instant::now();
+        let s = spin_solve(&mut bem, f, *phi)?;
         let dt = t0.elapsed().as_secs_f64() * 1e3;
         if k > 0 {
             times.push(dt);
@@ -121,16 +126,7 @@ fn main() -> anyhow::Result<()> {
             let m = fields.len() - 1;
             let k = if (j / m) % 2 == 0 { j % m } else { m - j % m };
             let (f, phi) = &fields[k];
-            bem.solve(
-                f,
-                NormalSpec::Approach(0.0),
-                Creepage {
-                    phi: *phi,
-                    ..Default::default()
-                },
-                v,
-                0.3,
-            )?;
+            spin_solve(&mut bem, f, *phi)?;
         }
         println!("reps mean {:.3} ms", t0.elapsed().as_secs_f64() * 1e3 / r as f64);
     }

@@ -10,22 +10,10 @@ fn main() {
     let geom = WheelsetGeometry::standard().unwrap();
     let st = geom.solve(y, yaw).unwrap();
     let c = WheelRailContact::new(WheelRailSettings::default(), geom.clone()).unwrap();
-    let w = WheelState {
-        origin: [0.0, y, st.pose.z + dz],
-        angles: [yaw, st.pose.roll, 0.0],
-        nominal_radius: 0.46,
-        ..Default::default()
-    };
+    let w = WheelState::rolling([0.0, y, st.pose.z + dz], [yaw, st.pose.roll, 0.0], 0.0, 0.46);
     let mut wp = c.wheel_placement(Side::Left, &w);
     wp.centre.x = 0.0;
-    let rp = c.rail_placement(
-        Side::Left,
-        &RailState {
-            cant: 0.025,
-            ..Default::default()
-        },
-        0.0,
-    );
+    let rp = c.rail_placement(Side::Left, &RailState::at_rest(0.025), 0.0);
     let pts = contact_points_scanned(&geom.wheel, &wp, &geom.rail, &rp, 0.1e-3, 0.5e-3);
     for p in &pts {
         println!(

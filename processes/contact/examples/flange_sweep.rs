@@ -43,10 +43,7 @@ fn main() {
             .ok()
         })
         .collect();
-    let rail = RailState {
-        cant: 0.025,
-        ..Default::default()
-    };
+    let rail = RailState::at_rest(0.025);
     let n = ((y1 - y0) / dy).round() as usize;
     let mut prev: Vec<Option<[f64; 3]>> = vec![None; models.len()];
     let mut worst = vec![(0.0f64, 0.0f64); models.len()];
@@ -57,14 +54,7 @@ fn main() {
             continue;
         };
         let p = st.pose;
-        let w = WheelState {
-            origin: [0.0, y, p.z + dz],
-            angles: [yaw, p.roll, 0.0],
-            velocity: [55.6, 0.0, 0.0],
-            spin_rate: 55.6 / 0.46,
-            nominal_radius: 0.46,
-            ..Default::default()
-        };
+        let w = WheelState::rolling([0.0, y, p.z + dz], [yaw, p.roll, 0.0], 55.6, 0.46);
         let mut line = format!("{:8.3}", y * 1e3);
         let mut big = false;
         for (m, model) in models.iter_mut().enumerate() {

@@ -19,22 +19,10 @@ fn main() {
         for yaw in [-4e-3, -2e-3, 0.0, 2e-3, 4e-3] {
             let Ok(st) = geom.solve(y, yaw) else { continue };
             for dz in [-10e-6, -50e-6, -100e-6, -200e-6, -400e-6] {
-                let w = WheelState {
-                    origin: [0.0, y, st.pose.z + dz],
-                    angles: [yaw, st.pose.roll, 0.0],
-                    nominal_radius: 0.46,
-                    ..Default::default()
-                };
+                let w = WheelState::rolling([0.0, y, st.pose.z + dz], [yaw, st.pose.roll, 0.0], 0.0, 0.46);
                 let mut wp = c.wheel_placement(Side::Left, &w);
                 wp.centre.x = 0.0;
-                let rp = c.rail_placement(
-                    Side::Left,
-                    &RailState {
-                        cant: 0.025,
-                        ..Default::default()
-                    },
-                    0.0,
-                );
+                let rp = c.rail_placement(Side::Left, &RailState::at_rest(0.025), 0.0);
                 if let Ok(r) = regions(&geom.wheel, &wp, &geom.rail, &rp) {
                     let n = r.regions.len().min(7);
                     hist[n] += 1;

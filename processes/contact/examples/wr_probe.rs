@@ -27,16 +27,7 @@ fn main() {
                 ..Default::default()
             };
             let t0 = std::time::Instant::now();
-            match c.solve(
-                0,
-                0,
-                &w,
-                &RailState {
-                    cant: 0.025,
-                    ..Default::default()
-                },
-                55.6,
-            ) {
+            match c.solve(0, 0, &w, &RailState::at_rest(0.025), 55.6) {
                 Ok(r) => println!(
                     "{model:?} dz {:.0} µm: F = {:?} N, {} patches, pmax {:.0} MPa, {:?}",
                     dz * 1e6,

@@ -39,18 +39,8 @@ fn main() {
     println!("  y_mm  dz_um | FASTSIM left: Fz kN, angle, n | right | BEM left | right");
     let mut y = y0;
     while y <= y1 + 1e-12 {
-        let state = |dz: f64| WheelState {
-            origin: [0.0, y, geom.z_centred() + dz],
-            angles: [yaw, roll, 0.0],
-            velocity: [55.6, 0.0, 0.0],
-            spin_rate: 55.6 / 0.46,
-            nominal_radius: 0.46,
-            ..Default::default()
-        };
-        let rail = RailState {
-            cant: 0.025,
-            ..Default::default()
-        };
+        let state = |dz: f64| WheelState::rolling([0.0, y, geom.z_centred() + dz], [yaw, roll, 0.0], 55.6, 0.46);
+        let rail = RailState::at_rest(0.025);
         let mut dz = dz;
         if load > 0.0 {
             let (mut lo, mut hi) = (-1e-3, 30e-3);

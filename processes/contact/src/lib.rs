@@ -28,6 +28,7 @@
 
 pub mod bem;
 pub mod conicity;
+pub mod creep_coefficients;
 pub mod error;
 pub mod fastsim;
 pub mod fftconv;

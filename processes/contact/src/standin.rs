@@ -149,12 +149,7 @@ impl StandinContact {
             v0: speed.max(1e-3),
             r0,
         };
-        let mut force = Vector3::zeros();
-        let mut moment = Vector3::zeros();
-        let mut k_tt = Matrix3::zeros();
-        let mut c_tt = Matrix3::zeros();
-        let mut k_rt = Matrix3::zeros();
-        let mut c_rt = Matrix3::zeros();
+        let mut sums = Sums::default();
         let mut n_patches = 0usize;
         // Tread patch.
         {
@@ -167,16 +162,7 @@ impl StandinContact {
             let n = r_a * meridional_normal(&q, side, gamma);
             if delta > 0.0 {
                 let pa = self.patch(&ctx, p_top, n, delta, radius, self.conicity.atan());
-                self.accumulate(
-                    &pa,
-                    p_top,
-                    &mut force,
-                    &mut moment,
-                    &mut k_tt,
-                    &mut c_tt,
-                    &mut k_rt,
-                    &mut c_rt,
-                );
+                sums.add(&pa, p_top);
                 result.patches[n_patches] = pa.patch;
                 n_patches += 1;
             }
@@ -194,31 +180,22 @@ impl StandinContact {
             if delta > 0.0 {
                 let radius = rho;
                 let pa = self.patch(&ctx, p_corner, n, delta, radius, self.flange_angle);
-                self.accumulate(
-                    &pa,
-                    p_top,
-                    &mut force,
-                    &mut moment,
-                    &mut k_tt,
-                    &mut c_tt,
-                    &mut k_rt,
-                    &mut c_rt,
-                );
+                sums.add(&pa, p_top);
                 result.patches[n_patches] = pa.patch;
                 n_patches += 1;
             }
         }
         for r in 0..3 {
             for c in 0..3 {
-                result.stiffness[r][c] = k_tt[(r, c)];
-                result.damping[r][c] = c_tt[(r, c)];
-                result.stiffness[r + 3][c] = k_rt[(r, c)];
-                result.damping[r + 3][c] = c_rt[(r, c)];
+                result.stiffness[r][c] = sums.k_tt[(r, c)];
+                result.damping[r][c] = sums.c_tt[(r, c)];
+                result.stiffness[r + 3][c] = sums.k_rt[(r, c)];
+                result.damping[r + 3][c] = sums.c_rt[(r, c)];
             }
         }
         result.n_patches = n_patches as u32;
-        result.force = arr(&force);
-        result.moment = arr(&moment);
+        result.force = arr(&sums.force);
+        result.moment = arr(&sums.moment);
         result
     }
 
@@ -286,27 +263,32 @@ impl StandinContact {
             },
         }
     }
+}
 
-    #[allow(clippy::too_many_arguments)]
-    fn accumulate(
-        &self,
-        pa: &PatchOut,
-        reference: Vector3<f64>,
-        force: &mut Vector3<f64>,
-        moment: &mut Vector3<f64>,
-        k_tt: &mut Matrix3<f64>,
-        c_tt: &mut Matrix3<f64>,
-        k_rt: &mut Matrix3<f64>,
-        c_rt: &mut Matrix3<f64>,
-    ) {
+/// The patches' forces summed about the reference point, with their linearisation: force and
+/// moment, and the translational (tt) and rotational-from-translational (rt) blocks of the
+/// stiffness and damping.
+#[derive(Default)]
+struct Sums {
+    force: Vector3<f64>,
+    moment: Vector3<f64>,
+    k_tt: Matrix3<f64>,
+    c_tt: Matrix3<f64>,
+    k_rt: Matrix3<f64>,
+    c_rt: Matrix3<f64>,
+}
+
+impl Sums {
+    /// Adds one patch, its force acting at its point, about `reference`.
+    fn add(&mut self, pa: &PatchOut, reference: Vector3<f64>) {
         let arm = v3(pa.patch.point) - reference;
-        *force += pa.force;
-        *moment += arm.cross(&pa.force);
-        *k_tt += pa.k;
-        *c_tt += pa.d;
+        self.force += pa.force;
+        self.moment += arm.cross(&pa.force);
+        self.k_tt += pa.k;
+        self.c_tt += pa.d;
         let s = arm.cross_matrix();
-        *k_rt += s * pa.k;
-        *c_rt += s * pa.d;
+        self.k_rt += s * pa.k;
+        self.c_rt += s * pa.d;
     }
 }
 

@@ -6,6 +6,7 @@
 //! convergence -- --nocapture` (about 5 s); the measured figures are in docs/contact-bem.md.
 
 use railcosim_contact::bem::*;
+use railcosim_contact::creep_coefficients::CreepCoefficients;
 use railcosim_contact::hertz::{Hertz, KalkerCoefficients};
 use railcosim_contact::influence::{Element, Kernel};
 use railcosim_contact::normal::*;
@@ -99,32 +100,9 @@ fn kalker(bc: f64, n: f64) -> ([f64; 5], Hertz) {
     let gap = quadric_gap(1.0, bc, grid);
     let mut b = BemContact::new(settings(g, nu)).unwrap();
     let c = (h.a * h.b).sqrt();
-    let gab = g * c * c;
-    let mut run = |cr: Creepage| b.solve(&gap, NormalSpec::Force(f), cr, 30.0, 0.3).unwrap();
-    let sx = run(Creepage {
-        xi: 1e-6,
-        ..Default::default()
-    });
-    let sy = run(Creepage {
-        eta: 1e-6,
-        ..Default::default()
-    });
-    let phi = 1e-6 / c;
-    let sp = run(Creepage {
-        phi,
-        ..Default::default()
-    });
-    assert_eq!(sx.n_slip + sy.n_slip + sp.n_slip, 0);
-    (
-        [
-            -sx.fx / (gab * 1e-6),
-            -sy.fy / (gab * 1e-6),
-            -sp.fy / (gab * c * phi),
-            sy.mz / (gab * c * 1e-6),
-            -sp.mz / (gab * c * c * phi),
-        ],
-        h,
-    )
+    let k = CreepCoefficients::measure(&mut b, &gap, NormalSpec::Force(f), c, 30.0, 0.3).unwrap();
+    assert_eq!(k.n_slip, 0);
+    ([k.c11, k.c22, k.c23, k.c32, k.c33], h)
 }
 
 #[test]

@@ -29,18 +29,8 @@ fn wrench(c: &mut WheelRailContact, geom: &WheelsetGeometry, y: f64, yaw: f64, d
 /// The wrench, the patch count and the first patch's contact angle.
 fn sample(c: &mut WheelRailContact, geom: &WheelsetGeometry, y: f64, yaw: f64, dz: f64) -> ([f64; 6], u32, f64) {
     let st = geom.solve(y, yaw).expect("rigid contact pose");
-    let w = WheelState {
-        origin: [0.0, y, st.pose.z + dz],
-        angles: [yaw, st.pose.roll, 0.0],
-        velocity: [55.6, 0.0, 0.0],
-        spin_rate: 55.6 / 0.46,
-        nominal_radius: 0.46,
-        ..Default::default()
-    };
-    let rail = RailState {
-        cant: 0.025,
-        ..Default::default()
-    };
+    let w = WheelState::rolling([0.0, y, st.pose.z + dz], [yaw, st.pose.roll, 0.0], 55.6, 0.46);
+    let rail = RailState::at_rest(0.025);
     let r = c.solve(0, 0, &w, &rail, 55.6).expect("contact");
     let f = Vector3::from(r.force);
     let m = Vector3::from(r.moment) + (Vector3::from(r.reference_point) - Vector3::from(w.origin)).cross(&f);

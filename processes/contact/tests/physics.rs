@@ -5,6 +5,7 @@
 //! --release`; `-- --nocapture` prints the measured errors.
 
 use railcosim_contact::bem::*;
+use railcosim_contact::creep_coefficients::CreepCoefficients;
 use railcosim_contact::fastsim::fastsim;
 use railcosim_contact::grid::Grid;
 use railcosim_contact::hertz::{Hertz, KalkerCoefficients};
@@ -759,35 +760,13 @@ fn bem_kalker(a_over_b: f64, n: f64) -> ([f64; 4], Hertz) {
     })
     .unwrap();
     let c = (h.a * h.b).sqrt();
-    let gab = G * c * c;
     // ξ = η = 1e-6 and φ c = 1e-6: far from saturation (ξc ≈ μ a / R ≈ 4e-3).
-    let mut run = |cr: Creepage| b.solve(&gap, NormalSpec::Force(f), cr, 30.0, 0.3).unwrap();
-    let sx = run(Creepage {
-        xi: 1e-6,
-        ..Default::default()
-    });
-    let sy = run(Creepage {
-        eta: 1e-6,
-        ..Default::default()
-    });
-    let phi = 1e-6 / c;
-    let sp = run(Creepage {
-        phi,
-        ..Default::default()
-    });
-    assert_eq!(sx.n_slip + sy.n_slip + sp.n_slip, 0, "not in full adhesion");
+    let k = CreepCoefficients::measure(&mut b, &gap, NormalSpec::Force(f), c, 30.0, 0.3).unwrap();
+    assert_eq!(k.n_slip, 0, "not in full adhesion");
     // Referred to the Hertz ellipse itself (πab): the leading-edge term of the rolling scheme
     // makes the forces independent of how the element edges fall on the ellipse (the former
     // first-order scheme tracked the staircase area and was referred to it instead).
-    (
-        [
-            -sx.fx / (gab * 1e-6),
-            -sy.fy / (gab * 1e-6),
-            -sp.fy / (gab * c * phi),
-            -sp.mz / (gab * c * c * phi),
-        ],
-        h,
-    )
+    ([k.c11, k.c22, k.c23, k.c33], h)
 }
 
 #[test]

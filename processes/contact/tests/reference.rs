@@ -32,10 +32,7 @@ impl Case {
             nominal_radius: r0,
             ..Default::default()
         };
-        let rail = RailState {
-            cant: self.geom.track.cant,
-            ..Default::default()
-        };
+        let rail = RailState::at_rest(self.geom.track.cant);
         let r = c.solve(0, 0, &w, &rail, V).unwrap();
         (r, c)
     }
@@ -54,8 +51,14 @@ fn settings(model: PatchModel, reference: Reference, rigid_slip: RigidSlip) -> W
 /// rail inclination: the gap of the two arcs is symmetric about their line of centres, a
 /// Hertzian quadric (B = (1/R_r − 1/R_w)/2 = 2.5 1/m, A = 1/(2 r0)).
 fn arcs() -> WheelsetGeometry {
-    let wheel = Profile::circular_wheel(0.2, 0.010, 0.0, -0.040, 0.040);
-    let rail = Profile::circular_rail(0.1, 0.060);
+    untilted(
+        Profile::circular_wheel(0.2, 0.010, 0.0, -0.040, 0.040),
+        Profile::circular_rail(0.1, 0.060),
+    )
+}
+
+/// A wheelset of `wheel` on `rail` at standard gauge with no rail inclination.
+fn untilted(wheel: Profile, rail: Profile) -> WheelsetGeometry {
     let track = TrackLayout {
         gauge: 1.435,
         cant: 0.0,
@@ -107,14 +110,10 @@ fn the_three_references_coincide_on_a_symmetric_hertzian_patch() {
 /// A conical wheel 1:20 on a circular rail head: the patch is narrow across the rail for a
 /// small rail radius.
 fn cone_on(rail_radius: f64) -> WheelsetGeometry {
-    let wheel = Profile::conical_wheel(0.05, -0.040, 0.040);
-    let rail = Profile::circular_rail(rail_radius, 0.080);
-    let track = TrackLayout {
-        gauge: 1.435,
-        cant: 0.0,
-        gauge_depth: 0.014,
-    };
-    WheelsetGeometry::new(wheel, rail, track, WheelsetLayout::default()).unwrap()
+    untilted(
+        Profile::conical_wheel(0.05, -0.040, 0.040),
+        Profile::circular_rail(rail_radius, 0.080),
+    )
 }
 
 #[test]

@@ -35,17 +35,7 @@ fn solve_with(model: PatchModel, contact: u8, y: f64, dz: f64, creep_override: C
         nominal_radius: 0.46,
         ..Default::default()
     };
-    c.solve(
-        0,
-        contact,
-        &w,
-        &RailState {
-            cant: 0.025,
-            ..Default::default()
-        },
-        v,
-    )
-    .unwrap()
+    c.solve(0, contact, &w, &RailState::at_rest(0.025), v).unwrap()
 }
 
 #[test]
@@ -202,18 +192,14 @@ fn fastsim_normal_force_is_continuous_in_the_lateral_shift() {
 fn prescribed_creepages_replace_the_kinematic_ones_independently() {
     for model in [PatchModel::Bem, PatchModel::Fastsim] {
         let free = solve(model, 0, 0.0, -40e-6);
+        // The centred left wheel 40 µm into the rail with creepages prescribed by `ov`.
+        let with = |ov: CreepOverride| solve_with(model, 0, 0.0, -40e-6, ov);
         let k = free.patches[0].creepage;
         // ξ prescribed: η and φ stay those of the motion; the creep force follows ξ.
-        let r = solve_with(
-            model,
-            0,
-            0.0,
-            -40e-6,
-            CreepOverride {
-                xi: Some(1e-3),
-                ..Default::default()
-            },
-        );
+        let r = with(CreepOverride {
+            xi: Some(1e-3),
+            ..Default::default()
+        });
         let c = r.patches[0].creepage;
         assert_eq!(c[0], 1e-3, "{model:?}");
         assert!(
@@ -225,33 +211,21 @@ fn prescribed_creepages_replace_the_kinematic_ones_independently() {
             "{model:?}"
         );
         // φ alone.
-        let r = solve_with(
-            model,
-            0,
-            0.0,
-            -40e-6,
-            CreepOverride {
-                phi: Some(0.0),
-                ..Default::default()
-            },
-        );
+        let r = with(CreepOverride {
+            phi: Some(0.0),
+            ..Default::default()
+        });
         let c = r.patches[0].creepage;
         assert!(
             c[2] == 0.0 && (c[0] - k[0]).abs() < 1e-9 && (c[1] - k[1]).abs() < 1e-12,
             "{model:?}"
         );
         // All three prescribed zero: no creep force.
-        let r = solve_with(
-            model,
-            0,
-            0.0,
-            -40e-6,
-            CreepOverride {
-                xi: Some(0.0),
-                eta: Some(0.0),
-                phi: Some(0.0),
-            },
-        );
+        let r = with(CreepOverride {
+            xi: Some(0.0),
+            eta: Some(0.0),
+            phi: Some(0.0),
+        });
         for p in &r.patches[..r.n_patches as usize] {
             assert!(
                 p.fx.abs() < 1e-6 * p.normal_force && p.fy.abs() < 1e-6 * p.normal_force,
@@ -275,18 +249,8 @@ fn flange_force(model: PatchModel, y: f64, yaw: f64, dz: f64) -> [f64; 3] {
     )
     .unwrap();
     let v = 55.6;
-    let w = WheelState {
-        origin: [0.0, y, pose.z + dz],
-        angles: [yaw, pose.roll, 0.0],
-        velocity: [v, 0.0, 0.0],
-        spin_rate: v / 0.46,
-        nominal_radius: 0.46,
-        ..Default::default()
-    };
-    let rail = RailState {
-        cant: 0.025,
-        ..Default::default()
-    };
+    let w = WheelState::rolling([0.0, y, pose.z + dz], [yaw, pose.roll, 0.0], v, 0.46);
+    let rail = RailState::at_rest(0.025);
     c.solve(0, 0, &w, &rail, v).unwrap().force
 }
 

@@ -53,10 +53,7 @@ pub(crate) fn wheel_rail_step_times(model: PatchModel, n: usize) -> anyhow::Resu
     )
     .map_err(anyhow::Error::msg)?;
     let v = 200.0 / 3.6;
-    let rail = RailState {
-        cant: 0.025,
-        ..Default::default()
-    };
+    let rail = RailState::at_rest(0.025);
     let mut times = Vec::new();
     for k in 0..=n {
         let w = WheelState {

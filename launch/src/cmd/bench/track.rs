@@ -35,7 +35,7 @@ pub fn bench_track(a: &BenchTrackArgs) -> anyhow::Result<()> {
     if !(10..=1_000_000).contains(&a.steps) {
         bail!("--steps {} is out of range (expected 10 to 1e6)", a.steps);
     }
-    let (track, _) = ring_track(a.sleepers, 10.0)?;
+    let (track, _) = ring_track(a.sleepers, 10e-3)?;
     let t0 = Instant::now();
     let mut tt = railcosim_track::flexible::TimeTrack::new(&track, a.step, true)?;
     let setup = t0.elapsed();

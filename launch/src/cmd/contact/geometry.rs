@@ -100,6 +100,18 @@ pub(crate) fn track_json(g: &WheelsetGeometry) -> Value {
 }
 
 /// FROM:TO:STEP (mm) → shifts in m.
+/// The summary's first line: the profile pair and the track, then `extra` inside the brackets.
+pub(crate) fn pair_line(g: &WheelsetGeometry, extra: &str) -> String {
+    format!(
+        "{} on {} (cant {:.4} rad, gauge {:.1} mm, back-to-back {:.1} mm, {extra})",
+        g.wheel.name,
+        g.rail.name,
+        g.track.cant.atan(),
+        g.track.gauge * 1e3,
+        g.wheelset.back_to_back * 1e3,
+    )
+}
+
 pub(crate) fn parse_range(s: &str) -> anyhow::Result<Vec<f64>> {
     Ok(crate::range::parse(s, "--y", 100_001)?
         .into_iter()
@@ -159,13 +171,8 @@ pub fn contact_geometry(args: &GeometryArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     println!(
-        "{} on {} (cant {:.4} rad, gauge {:.1} mm, back-to-back {:.1} mm, r0 {:.1} mm), yaw = {} rad/m · y",
-        g.wheel.name,
-        g.rail.name,
-        g.track.cant.atan(),
-        g.track.gauge * 1e3,
-        g.wheelset.back_to_back * 1e3,
-        g.wheelset.nominal_radius * 1e3,
+        "{}, yaw = {} rad/m · y",
+        pair_line(&g, &format!("r0 {:.1} mm", g.wheelset.nominal_radius * 1e3)),
         args.yaw_per_y
     );
     if let Some(a) = g.flange_angle() {
