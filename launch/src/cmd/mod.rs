@@ -35,6 +35,7 @@ pub mod contact {
 }
 pub mod profile;
 pub mod run;
+pub mod study;
 pub mod sweep;
 pub mod track;
 pub mod wheelset;
@@ -63,6 +64,11 @@ enum Cmd {
     Scenarios,
     /// Run a scenario over a range of speeds; report hunting and the critical speed.
     Sweep(sweep::SweepArgs),
+    /// Studies made of many runs, with one report: `study kaiser2012`.
+    Study {
+        #[command(subcommand)]
+        command: study::StudyCmd,
+    },
     /// Wheel and rail profiles.
     Profile {
         #[command(subcommand)]
@@ -127,6 +133,7 @@ pub fn dispatch(cli: &Cli) -> anyhow::Result<()> {
         Cmd::Join(a) => run::join_command(a),
         Cmd::Scenarios => crate::scenarios::list(),
         Cmd::Sweep(a) => sweep::command(a),
+        Cmd::Study { command } => study::command(command),
         Cmd::Profile { command } => match command {
             ProfileCmd::Show(a) => profile::profile_show(a),
         },

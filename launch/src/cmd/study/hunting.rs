@@ -1,0 +1,190 @@
+//! Permanent hunting (Kaiser 2012 §3.2): the coach of one configuration at a speed, the leading
+//! wheelset disturbed laterally by 3 mm (the built-in `hunting` scenario), classified by the
+//! vehicle's run summary after the transient (`results.hunting`: the largest |ws1.y| of the
+//! last window above the threshold and not shrinking against the window before it), with the
+//! limit cycle's amplitude and zero-crossing frequency.
+//!
+//! The nonlinear critical speed is bracketed by bisection between a speed at which the motion
+//! decays and one at which it hunts, to a stated resolution. It starts from the sweep: the
+//! slowest hunting speed there is the upper end; the lower end is the fastest decaying speed
+//! below it, or, if there is none, a speed well below (`--bisect-from-kmh`) that must decay.
+//! Bisection assumes one transition in the bracket; a speed that hunts below one that decays
+//! (a hysteresis of the limit cycle) stays visible in the list of runs.
+
+use std::path::Path;
+
+use railcosim_shared::output::Table;
+use serde::Serialize;
+
+use super::Study;
+use super::config::Config;
+
+/// One hunting run.
+#[derive(Debug, Clone, Serialize)]
+pub struct HuntPoint {
+    pub kmh: f64,
+    pub hunting: bool,
+    pub amplitude_mm: Option<f64>,
+    pub frequency_hz: Option<f64>,
+    /// Largest |lateral force| on the leading left wheel (contact 0), kN: the flange impacts.
+    pub max_lateral_force_kn: Option<f64>,
+    pub status: String,
+    pub error: Option<String>,
+    pub run_dir: String,
+    /// Part of the sweep (true) or of the bisection (false).
+    pub sweep: bool,
+    /// The phase portrait (ws1.y mm, d(ws1.y)/dt m/s) of the last half of the run.
+    #[serde(skip)]
+    pub portrait: Vec<(f64, f64)>,
+}
+
+/// Runs `config` at `kmh` in `dir`.
+pub fn run(study: &Study, config: Config, kmh: f64, dir: &Path, sweep: bool) -> anyhow::Result<HuntPoint> {
+    let mut sets = config.sets();
+    sets.push(format!("vehicle.speed={}", kmh / 3.6));
+    sets.push(format!("run.duration={}", study.hunting_duration_s));
+    sets.push(format!("contact.model={}", study.hunting_contact));
+    let summary = study.execute("hunting", &sets, dir)?;
+    let results = &summary.results;
+    let ok = summary.error.is_none();
+    let portrait = Table::read_csv(&dir.join("timeseries.csv"))
+        .ok()
+        .and_then(|t| Some((t.series("ws1.y")?, t.series("ws1.y_dot")?)))
+        .map(|(y, v)| {
+            let start = y.len() / 2;
+            y[start..].iter().zip(&v[start..]).map(|(y, v)| (y * 1e3, *v)).collect()
+        })
+        .unwrap_or_default();
+    Ok(HuntPoint {
+        kmh,
+        hunting: ok && results.get("hunting").and_then(|v| v.as_bool()).unwrap_or(false),
+        amplitude_mm: results.get("limit_cycle_amplitude_mm").and_then(|v| v.as_f64()),
+        frequency_hz: results.get("ws1_frequency_hz").and_then(|v| v.as_f64()),
+        max_lateral_force_kn: results
+            .get("max_lateral_force_n")
+            .and_then(|v| v.as_array()?.first()?.as_f64())
+            .map(|f| f * 1e-3),
+        status: summary.status.clone(),
+        error: summary.error.clone(),
+        run_dir: dir.display().to_string(),
+        sweep,
+        portrait,
+    })
+}
+
+/// The bracket [decays, hunts] of the critical speed, km/h (None: that end is not known).
+pub type Bracket = [Option<f64>; 2];
+
+/// Brackets the critical speed to `resolution` km/h by bisection, starting from the runs
+/// `known` and running more with `run` (which returns the run at a speed). Returns the bracket.
+pub fn bisect(
+    known: &mut Vec<HuntPoint>,
+    from_kmh: f64,
+    resolution: f64,
+    mut run: impl FnMut(f64) -> anyhow::Result<HuntPoint>,
+) -> anyhow::Result<Bracket> {
+    let valid = |p: &&HuntPoint| p.error.is_none();
+    let Some(mut hi) = known
+        .iter()
+        .filter(valid)
+        .filter(|p| p.hunting)
+        .map(|p| p.kmh)
+        .reduce(f64::min)
+    else {
+        // Nothing hunts: the critical speed is above the fastest decaying speed.
+        let lo = known.iter().filter(valid).map(|p| p.kmh).reduce(f64::max);
+        return Ok([lo, None]);
+    };
+    let mut lo = match known
+        .iter()
+        .filter(valid)
+        .filter(|p| !p.hunting && p.kmh < hi)
+        .map(|p| p.kmh)
+        .reduce(f64::max)
+    {
+        Some(lo) => lo,
+        None if from_kmh < hi => {
+            let p = run(from_kmh)?;
+            let (hunts, failed) = (p.hunting, p.error.is_some());
+            known.push(p);
+            if failed {
+                return Ok([None, Some(hi)]);
+            }
+            if hunts {
+                return Ok([None, Some(from_kmh)]);
+            }
+            from_kmh
+        }
+        None => return Ok([None, Some(hi)]),
+    };
+    while hi - lo > resolution {
+        // The middle, on a whole km/h.
+        let mid = (0.5 * (lo + hi)).round().clamp(lo + 1.0, hi - 1.0);
+        let p = run(mid)?;
+        let (hunts, failed) = (p.hunting, p.error.is_some());
+        known.push(p);
+        if failed {
+            break;
+        }
+        if hunts {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Ok([Some(lo), Some(hi)])
+}
+
+/// Runs of bisection needed from a bracket of `width` km/h to `resolution`.
+pub fn bisection_runs(width: f64, resolution: f64) -> u64 {
+    if width <= resolution {
+        0
+    } else {
+        (width / resolution).log2().ceil() as u64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(kmh: f64, critical: f64) -> HuntPoint {
+        HuntPoint {
+            kmh,
+            hunting: kmh >= critical,
+            amplitude_mm: None,
+            frequency_hz: None,
+            max_lateral_force_kn: None,
+            status: "ok".into(),
+            error: None,
+            run_dir: String::new(),
+            sweep: false,
+            portrait: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn bisection_brackets_the_transition_to_the_resolution() {
+        let critical = 237.4;
+        let mut known: Vec<HuntPoint> = [330.0, 365.0, 400.0].iter().map(|v| point(*v, critical)).collect();
+        let mut runs = 0;
+        let b = bisect(&mut known, 100.0, 5.0, |v| {
+            runs += 1;
+            Ok(point(v, critical))
+        })
+        .unwrap();
+        let (lo, hi) = (b[0].unwrap(), b[1].unwrap());
+        assert!(lo < critical && critical <= hi && hi - lo <= 5.0, "{b:?}");
+        assert!(runs <= 1 + bisection_runs(230.0, 5.0), "{runs} runs");
+    }
+
+    #[test]
+    fn a_hunting_start_or_no_hunting_leaves_an_open_end() {
+        let mut known = vec![point(330.0, 50.0)];
+        let b = bisect(&mut known, 100.0, 5.0, |v| Ok(point(v, 50.0))).unwrap();
+        assert_eq!(b, [None, Some(100.0)]);
+        let mut known = vec![point(330.0, 500.0), point(400.0, 500.0)];
+        let b = bisect(&mut known, 100.0, 5.0, |v| Ok(point(v, 500.0))).unwrap();
+        assert_eq!(b, [Some(400.0), None]);
+    }
+}

@@ -1,0 +1,336 @@
+//! `railcosim study kaiser2012`: the four configurations of Kaiser (2012) §3 — RR, FR, RF, FF —
+//! in centred running at 200 km/h and in permanent hunting over a speed sweep, the nonlinear
+//! critical speed of each by bisection, one self-contained `report.html` and `results.json`.
+//!
+//! Every run is an ordinary run folder under the study's folder (`<config>/centred`,
+//! `<config>/hunting-<v>kmh`), so each can be opened, plotted or re-run on its own. All
+//! configurations are checked (scenario keys) before the first run starts. The runs go one
+//! after the other: a run is already ten processes on this 2-core machine.
+//!
+//! Rooms: [`config`] (the configurations as scenario keys), [`centred`] and [`hunting`] (one
+//! run each and what is read from it; the bisection), [`paper`] (the paper's figures),
+//! [`report`] (HTML and the figures).
+
+pub mod centred;
+pub mod config;
+pub mod hunting;
+pub mod paper;
+pub mod report;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use clap::{Args, Subcommand};
+use indicatif::ProgressBar;
+use serde::Serialize;
+
+use self::centred::CentredResult;
+use self::config::Config;
+use self::hunting::{Bracket, HuntPoint};
+use crate::cmd::run::{Summary, execute, needed_bytes, prepare, prepare_out_dir};
+
+#[derive(Debug, Subcommand)]
+pub enum StudyCmd {
+    /// Kaiser (2012) §3: RR, FR, RF and FF in centred running at 200 km/h and permanent
+    /// hunting, with the critical speeds, as report.html and results.json.
+    Kaiser2012(Kaiser2012Args),
+}
+
+#[derive(Debug, Args)]
+pub struct Kaiser2012Args {
+    /// Folder of the study (default runs/study-kaiser2012-<time>); refused if not empty.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Empty a non-empty --out folder first.
+    #[arg(long)]
+    pub force: bool,
+    /// Cheap settings: FASTSIM hunting, short runs, a coarse sweep and bisection.
+    #[arg(long)]
+    pub quick: bool,
+    /// Contact model of every run, bem or fastsim (default: bem; with --quick, FASTSIM for
+    /// hunting and the BEM for the short centred runs).
+    #[arg(long, value_parser = ["bem", "fastsim"])]
+    pub contact: Option<String>,
+    /// Hunting speeds in km/h as FROM:TO:STEP (default 330:400:10, the paper's; --quick 330:400:35).
+    #[arg(long)]
+    pub speeds_kmh: Option<String>,
+    /// Simulated time of each hunting run, s (default 10; --quick 3).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Simulated time of each centred run, s (default 0.5; --quick 0.05).
+    #[arg(long)]
+    pub centred_duration: Option<f64>,
+    /// Configurations to run, comma-separated (default RR,FR,RF,FF).
+    #[arg(long, default_value = "RR,FR,RF,FF")]
+    pub configs: String,
+    /// Where the bisection of the critical speed starts when the sweep has no decaying speed
+    /// below its slowest hunting one, km/h.
+    #[arg(long, default_value_t = 150.0)]
+    pub bisect_from_kmh: f64,
+    /// Width to which the critical speed is bracketed, km/h (default 5; --quick 20).
+    #[arg(long)]
+    pub resolution_kmh: Option<f64>,
+    /// Print results.json on stdout at the end.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn command(cmd: &StudyCmd) -> anyhow::Result<()> {
+    match cmd {
+        StudyCmd::Kaiser2012(a) => kaiser2012(a),
+    }
+}
+
+/// The settings of one study and its progress.
+pub struct Study {
+    pub centred_contact: String,
+    pub hunting_contact: String,
+    pub centred_duration_s: f64,
+    pub hunting_duration_s: f64,
+    pub speeds_kmh: Vec<f64>,
+    pub resolution_kmh: f64,
+    pub bisect_from_kmh: f64,
+    bar: ProgressBar,
+}
+
+impl Study {
+    fn from_args(a: &Kaiser2012Args) -> anyhow::Result<Study> {
+        let hunting_contact = a
+            .contact
+            .clone()
+            .unwrap_or_else(|| if a.quick { "fastsim" } else { "bem" }.to_string());
+        let centred_contact = a.contact.clone().unwrap_or_else(|| "bem".to_string());
+        let speeds = a
+            .speeds_kmh
+            .clone()
+            .unwrap_or_else(|| if a.quick { "330:400:35" } else { "330:400:10" }.to_string());
+        let speeds_kmh = crate::range::parse(&speeds, "--speeds-kmh", 100)?;
+        if let Some(v) = speeds_kmh.iter().find(|v| !(**v >= 10.0 && **v <= 600.0)) {
+            bail!("--speeds-kmh: {v} km/h is out of range (expected 10 to 600 km/h)");
+        }
+        let hunting_duration_s = a.duration.unwrap_or(if a.quick { 3.0 } else { 10.0 });
+        if !(0.5..=100.0).contains(&hunting_duration_s) {
+            bail!("--duration {hunting_duration_s} s is out of range (expected 0.5 to 100 s)");
+        }
+        let centred_duration_s = a.centred_duration.unwrap_or(if a.quick { 0.05 } else { 0.5 });
+        if !(0.005..=20.0).contains(&centred_duration_s) {
+            bail!("--centred-duration {centred_duration_s} s is out of range (expected 0.005 to 20 s)");
+        }
+        let resolution_kmh = a.resolution_kmh.unwrap_or(if a.quick { 20.0 } else { 5.0 });
+        if !(1.0..=100.0).contains(&resolution_kmh) {
+            bail!("--resolution-kmh {resolution_kmh} is out of range (expected 1 to 100 km/h)");
+        }
+        if !(10.0..=600.0).contains(&a.bisect_from_kmh) {
+            bail!(
+                "--bisect-from-kmh {} is out of range (expected 10 to 600 km/h)",
+                a.bisect_from_kmh
+            );
+        }
+        Ok(Study {
+            centred_contact,
+            hunting_contact,
+            centred_duration_s,
+            hunting_duration_s,
+            speeds_kmh,
+            resolution_kmh,
+            bisect_from_kmh: a.bisect_from_kmh,
+            bar: ProgressBar::hidden(),
+        })
+    }
+
+    /// Runs the built-in `scenario` with `sets` in `dir` (emptied first), counting it on the
+    /// study's progress bar.
+    pub fn execute(&self, scenario: &str, sets: &[String], dir: &Path) -> anyhow::Result<Summary> {
+        let checked = prepare(Some(scenario), sets)?;
+        prepare_out_dir(dir, true, needed_bytes(&checked))?;
+        self.bar.set_message(format!("{}", dir.display()));
+        let summary = execute(&checked, dir, &BTreeMap::new(), true, Vec::new())?;
+        self.bar.inc(1);
+        Ok(summary)
+    }
+}
+
+/// The hunting results of one configuration.
+#[derive(Debug, Clone, Serialize)]
+pub struct HuntingResult {
+    /// The slowest speed of the sweep at which the motion hunts permanently, km/h.
+    pub lowest_hunting_speed_kmh: Option<f64>,
+    /// [fastest decaying, slowest hunting] speed from the bisection, km/h.
+    pub critical_speed_kmh: Bracket,
+    /// Every hunting run, sweep and bisection, in order of speed.
+    pub speeds: Vec<HuntPoint>,
+}
+
+/// Everything one configuration gave.
+#[derive(Debug, Clone, Serialize)]
+pub struct ConfigResult {
+    pub description: &'static str,
+    pub centred: CentredResult,
+    pub hunting: HuntingResult,
+}
+
+/// `results.json`.
+#[derive(Debug, Serialize)]
+pub struct StudyResults {
+    pub command: String,
+    pub settings: serde_json::Value,
+    pub wall_time_s: f64,
+    pub configurations: BTreeMap<&'static str, ConfigResult>,
+    pub paper: paper::Paper,
+}
+
+fn kaiser2012(a: &Kaiser2012Args) -> anyhow::Result<()> {
+    let t0 = Instant::now();
+    let mut study = Study::from_args(a)?;
+    let configs = Config::parse_list(&a.configs)?;
+    // Every configuration's scenarios are checked before anything runs.
+    for c in &configs {
+        for scenario in ["centred-200", "hunting"] {
+            prepare(Some(scenario), &c.sets()).with_context(|| {
+                format!(
+                    "configuration {} ({}) in scenario {scenario}",
+                    c.name(),
+                    c.description()
+                )
+            })?;
+        }
+    }
+    let root = match &a.out {
+        Some(dir) => {
+            prepare_out_dir(dir, a.force, 0)?;
+            dir.clone()
+        }
+        None => {
+            let dir = PathBuf::from("runs").join(format!("study-kaiser2012-{}", crate::cmd::run::stamp()));
+            prepare_out_dir(&dir, false, 0)?;
+            dir
+        }
+    };
+    crate::procset::install_signal_handlers();
+    let span = study.speeds_kmh[0] - study.bisect_from_kmh;
+    let per_config = 1 + study.speeds_kmh.len() as u64 + 1 + hunting::bisection_runs(span.abs(), study.resolution_kmh);
+    study.bar = crate::progress::bar(
+        per_config * configs.len() as u64,
+        "study",
+        "runs",
+        crate::progress::RateFrom::Now,
+        false,
+    );
+    let mut out = BTreeMap::new();
+    for &c in &configs {
+        let dir = root.join(c.name());
+        let centred = centred::run(&study, c, &dir.join("centred"))?;
+        let mut points = Vec::new();
+        for &v in &study.speeds_kmh {
+            if crate::procset::interrupted() {
+                break;
+            }
+            points.push(hunting::run(
+                &study,
+                c,
+                v,
+                &dir.join(format!("hunting-{v:.0}kmh")),
+                true,
+            )?);
+        }
+        let lowest = points.iter().filter(|p| p.hunting).map(|p| p.kmh).reduce(f64::min);
+        let bracket = if crate::procset::interrupted() {
+            [None, None]
+        } else {
+            hunting::bisect(&mut points, study.bisect_from_kmh, study.resolution_kmh, |v| {
+                hunting::run(&study, c, v, &dir.join(format!("hunting-{v:.0}kmh")), false)
+            })?
+        };
+        points.sort_by(|a, b| a.kmh.total_cmp(&b.kmh));
+        out.insert(
+            c.name(),
+            ConfigResult {
+                description: c.description(),
+                centred,
+                hunting: HuntingResult {
+                    lowest_hunting_speed_kmh: lowest,
+                    critical_speed_kmh: bracket,
+                    speeds: points,
+                },
+            },
+        );
+        if crate::procset::interrupted() {
+            break;
+        }
+    }
+    study.bar.finish_and_clear();
+    let results = StudyResults {
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+        settings: serde_json::json!({
+            "quick": a.quick,
+            "centred_contact": study.centred_contact,
+            "hunting_contact": study.hunting_contact,
+            "centred_duration_s": study.centred_duration_s,
+            "hunting_duration_s": study.hunting_duration_s,
+            "speeds_kmh": study.speeds_kmh,
+            "resolution_kmh": study.resolution_kmh,
+            "bisect_from_kmh": study.bisect_from_kmh,
+        }),
+        wall_time_s: t0.elapsed().as_secs_f64(),
+        configurations: out,
+        paper: paper::paper(),
+    };
+    std::fs::write(root.join("results.json"), serde_json::to_string_pretty(&results)?)?;
+    let html = report::write(&root, &results)?;
+    print_summary(&results, &root, &html);
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&results)?);
+    }
+    if crate::procset::interrupted() {
+        bail!("study interrupted; the finished runs are kept in {}", root.display());
+    }
+    Ok(())
+}
+
+/// A number with `digits` decimals, or "–" for none.
+pub fn show(v: Option<f64>, digits: usize) -> String {
+    v.map_or_else(|| "–".to_string(), |v| format!("{v:.digits$}"))
+}
+
+/// A bracket as text: "(235, 240] km/h", "≤ 150 km/h", "> 400 km/h".
+pub fn bracket_text(b: &Bracket) -> String {
+    match b {
+        [Some(lo), Some(hi)] => format!("({lo:.0}, {hi:.0}] km/h"),
+        [None, Some(hi)] => format!("≤ {hi:.0} km/h"),
+        [Some(lo), None] => format!("> {lo:.0} km/h"),
+        [None, None] => "not measured".to_string(),
+    }
+}
+
+fn print_summary(r: &StudyResults, root: &Path, html: &Path) {
+    eprintln!("study kaiser2012: {} ({:.0} s wall)", root.display(), r.wall_time_s);
+    eprintln!(
+        "  {:<4} {:>15} {:>12} {:>18} {:>16} {:>22}",
+        "cfg", "rim-rail mrad", "pmax MPa", "P_F/A maxima W/mm²", "lowest hunt km/h", "critical speed"
+    );
+    for (name, c) in &r.configurations {
+        let maxima: Vec<String> = c
+            .centred
+            .power_density_maxima_w_mm2
+            .iter()
+            .map(|v| format!("{v:.1}"))
+            .collect();
+        eprintln!(
+            "  {:<4} {:>15} {:>12} {:>18} {:>16} {:>22}",
+            name,
+            show(c.centred.rim_rail_angle_mrad, 2),
+            show(c.centred.pmax_mpa, 0),
+            if maxima.is_empty() {
+                "–".to_string()
+            } else {
+                maxima.join(" / ")
+            },
+            show(c.hunting.lowest_hunting_speed_kmh, 0),
+            bracket_text(&c.hunting.critical_speed_kmh)
+        );
+    }
+    eprintln!("  report: {}", html.display());
+    eprintln!("  results: {}", root.join("results.json").display());
+}

@@ -1,0 +1,71 @@
+//! `railcosim study kaiser2012` end to end on one configuration with the coarsest settings
+//! (RR: a centred run, two hunting speeds and one bisection step): the report is one file with
+//! its figures embedded and the paper table, `results.json` has the documented shape, and the
+//! hunting figures are the coach's (a limit cycle at 400 km/h, the critical speed below it).
+
+use railcosim_tests::{railcosim, scratch};
+
+#[test]
+fn a_coarse_rr_study_writes_report_and_results() {
+    let dir = scratch("study-rr");
+    let out = railcosim()
+        .args([
+            "study",
+            "kaiser2012",
+            "--quick",
+            "--configs",
+            "RR",
+            "--duration",
+            "1",
+            "--centred-duration",
+            "0.02",
+            "--speeds-kmh",
+            "330:400:70",
+            "--resolution-kmh",
+            "100",
+            "--force",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .expect("railcosim runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("critical speed"), "{stderr}");
+    let html = std::fs::read_to_string(dir.join("report.html")).expect("report.html");
+    assert!(html.contains("Paper vs railcosim"));
+    assert!(html.matches("data:image/png;base64,").count() >= 3, "figures embedded");
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).expect("results.json")).unwrap();
+    let rr = &r["configurations"]["RR"];
+    let centred = &rr["centred"];
+    assert!(centred["pmax_mpa"].as_f64().unwrap() > 300.0, "{centred}");
+    assert!(!centred["power_density_maxima_w_mm2"].as_array().unwrap().is_empty());
+    let hunting = &rr["hunting"];
+    let speeds = hunting["speeds"].as_array().unwrap();
+    let at = |v: f64| speeds.iter().find(|s| s["kmh"].as_f64() == Some(v)).unwrap();
+    // At 400 km/h the coach hunts with a flange limit cycle (7.5 mm, pinned in tests/coach.rs
+    // over longer runs); the bisection starts at 150 km/h, where the disturbance decays.
+    assert_eq!(at(400.0)["hunting"], true);
+    let a = at(400.0)["amplitude_mm"].as_f64().unwrap();
+    assert!(a > 5.0 && a < 9.0, "amplitude {a} mm");
+    assert_eq!(at(150.0)["hunting"], false);
+    let b = hunting["critical_speed_kmh"].as_array().unwrap();
+    let (lo, hi) = (b[0].as_f64().unwrap(), b[1].as_f64().unwrap());
+    assert!(lo >= 150.0 && lo < hi && hi <= 400.0, "{b:?}");
+    assert_eq!(r["paper"]["rim_rail_angle_mrad"]["RR"], 25.0);
+}
+
+#[test]
+fn an_unknown_configuration_is_refused_before_anything_runs() {
+    let dir = scratch("study-bad");
+    let out = railcosim()
+        .args(["study", "kaiser2012", "--configs", "RR,XF", "--force", "--out"])
+        .arg(&dir)
+        .output()
+        .expect("railcosim runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(stderr.contains("--configs") && stderr.contains("XF"), "{stderr}");
+    assert!(!dir.join("RR").exists(), "nothing ran");
+}
