@@ -16,6 +16,7 @@ pub mod config;
 pub mod hunting;
 pub mod paper;
 pub mod report;
+pub mod shifts;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -178,6 +179,8 @@ pub struct StudyResults {
     pub settings: serde_json::Value,
     pub wall_time_s: f64,
     pub configurations: BTreeMap<&'static str, ConfigResult>,
+    /// Contact position and pressure of the leading left wheel against y_ws (Figure 14).
+    pub contact_vs_shift: Vec<shifts::Shift>,
     pub paper: paper::Paper,
 }
 
@@ -260,6 +263,16 @@ fn kaiser2012(a: &Kaiser2012Args) -> anyhow::Result<()> {
             break;
         }
     }
+    study.bar.set_message("contact against the lateral shift (Figure 14)");
+    let load = out
+        .values()
+        .find_map(|c: &ConfigResult| c.centred.normal_force_kn)
+        .map_or(56.0e3, |kn| kn * 1e3);
+    let contact_vs_shift = if crate::procset::interrupted() {
+        Vec::new()
+    } else {
+        shifts::solve(&root.join("figure14"), load, 200.0 / 3.6)
+    };
     study.bar.finish_and_clear();
     let results = StudyResults {
         command: std::env::args().collect::<Vec<_>>().join(" "),
@@ -275,6 +288,7 @@ fn kaiser2012(a: &Kaiser2012Args) -> anyhow::Result<()> {
         }),
         wall_time_s: t0.elapsed().as_secs_f64(),
         configurations: out,
+        contact_vs_shift,
         paper: paper::paper(),
     };
     std::fs::write(root.join("results.json"), serde_json::to_string_pretty(&results)?)?;

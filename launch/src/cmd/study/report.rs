@@ -142,10 +142,75 @@ pub fn write(root: &Path, r: &StudyResults) -> anyhow::Result<PathBuf> {
         img(&mut h, &amplitudes, 900);
         h.push_str("</p>");
     }
+    shift_section(&mut h, root, r);
     h.push_str("</body></html>\n");
     let path = root.join("report.html");
     std::fs::write(&path, h)?;
     Ok(path)
+}
+
+/// Contact position and pressure against y_ws (Figure 14).
+fn shift_section(h: &mut String, root: &Path, r: &StudyResults) {
+    if r.contact_vs_shift.is_empty() {
+        return;
+    }
+    h.push_str(
+        "<h2>Contact position and pressure against y<sub>ws</sub> (Figure 14)</h2>\
+         <p>Leading left wheel, quasi-static: rigid contact geometry at the shift (yaw 0), lowered \
+         to the static wheel load, BEM on every patch.</p><table><tr><th>y<sub>ws</sub> (mm)</th>\
+         <th>patches: position on the rail (mm), pmax (MPa), normal force (kN), contact angle (rad)</th></tr>",
+    );
+    let mut position = Vec::new();
+    let mut pressure = Vec::new();
+    for s in &r.contact_vs_shift {
+        let cells: Vec<String> = s
+            .patches
+            .iter()
+            .map(|p| {
+                format!(
+                    "{:+.1} mm, {:.0} MPa, {:.1} kN, {:.3} rad",
+                    p.position_on_rail_mm, p.pmax_mpa, p.normal_force_kn, p.contact_angle_rad
+                )
+            })
+            .collect();
+        let text = match &s.error {
+            Some(e) => esc(e),
+            None => cells.join("<br>"),
+        };
+        let _ = write!(
+            h,
+            "<tr><td>{:.0}</td><td style=\"text-align:left\">{text}</td></tr>",
+            s.y_ws_mm
+        );
+        for p in &s.patches {
+            position.push((s.y_ws_mm, p.position_on_rail_mm));
+            pressure.push((s.y_ws_mm, p.pmax_mpa));
+        }
+    }
+    h.push_str("</table>");
+    let fig = root.join("contact_vs_shift.png");
+    let charts = [
+        Chart::new(
+            "Contact position on the rail head",
+            "y_ws (mm)",
+            "contact point from the rail centre line (mm)",
+        )
+        .with(Series::points("patches", position)),
+        Chart::new("Largest pressure of each patch", "y_ws (mm)", "pmax (MPa)")
+            .with(Series::points("patches", pressure)),
+    ];
+    if panels(&fig, &charts, 2, (600, 420)).is_ok() {
+        h.push_str("<p>");
+        img(h, &fig, 1200);
+        h.push_str("</p>");
+    }
+    h.push_str("<p>");
+    for s in &r.contact_vs_shift {
+        for f in &s.figures {
+            img(h, f, 300);
+        }
+    }
+    h.push_str("</p>");
 }
 
 /// The table paper vs railcosim, with differences and their likely causes.
