@@ -73,6 +73,9 @@ pub struct Kaiser2012Args {
     /// Width to which the critical speed is bracketed, km/h (default 5; --quick 20).
     #[arg(long)]
     pub resolution_kmh: Option<f64>,
+    /// Runs of a sweep that go at the same time (1 to 4; each run is ten processes).
+    #[arg(long, default_value_t = 1)]
+    pub jobs: usize,
     /// Print results.json on stdout at the end.
     #[arg(long)]
     pub json: bool,
@@ -188,6 +191,9 @@ fn kaiser2012(a: &Kaiser2012Args) -> anyhow::Result<()> {
     let t0 = Instant::now();
     let mut study = Study::from_args(a)?;
     let configs = Config::parse_list(&a.configs)?;
+    if !(1..=4).contains(&a.jobs) {
+        bail!("--jobs {} is out of range (expected 1 to 4)", a.jobs);
+    }
     // Every configuration's scenarios are checked before anything runs.
     for c in &configs {
         for scenario in ["centred-200", "hunting"] {
@@ -285,6 +291,7 @@ fn kaiser2012(a: &Kaiser2012Args) -> anyhow::Result<()> {
             "speeds_kmh": study.speeds_kmh,
             "resolution_kmh": study.resolution_kmh,
             "bisect_from_kmh": study.bisect_from_kmh,
+            "jobs": a.jobs,
         }),
         wall_time_s: t0.elapsed().as_secs_f64(),
         configurations: out,
