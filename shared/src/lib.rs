@@ -9,8 +9,10 @@
 //! - [`coupling`]: shared linear algebra of the explicit coupling;
 //! - [`layout`]: the vehicle's speed and wheelset positions, read once for vehicle and track;
 //! - [`latency`]: HDR latency histograms per hop;
-//! - [`output`]: the time-history table each process writes.
+//! - [`output`]: the time-history table each process writes;
+//! - [`cache`]: where computed modes are cached.
 
+pub mod cache;
 pub mod coupling;
 pub mod error;
 pub mod frames;

@@ -56,6 +56,10 @@ pub enum VehicleError {
     },
     #[error(transparent)]
     Output(#[from] OutputError),
+    #[error("the flexible wheelsets' modes")]
+    Modes(#[from] crate::wheelset::WheelsetError),
+    #[error(transparent)]
+    TooManyModes(#[from] crate::coach::flexible::TooManyModes),
 }
 
 /// Why an in-process coach run ([`crate::coach::setup::CoachRun`]) cannot be built or run.

@@ -5,6 +5,7 @@
 use nalgebra::{Matrix3, Matrix6, SMatrix, SVector, Vector3, Vector6};
 
 use super::CoachParams;
+use super::flexible::{Deformation, FlexState, FlexWheelsets, MAX_MODAL};
 
 /// Number of generalised coordinates: carbody 5, bolsters 2, bogie frames 2 × 6, wheelsets 4 × 6.
 pub const NQ: usize = 43;
@@ -28,6 +29,20 @@ pub struct State {
     pub v: Q,
     /// Dahl friction states of the bolsters (−1..1).
     pub z: [f64; 2],
+    /// Modal coordinates of flexible wheelsets (unused, zero, for rigid ones).
+    pub flex: FlexState,
+}
+
+impl State {
+    /// The coach at rest in its static equilibrium (all coordinates and rates zero).
+    pub fn zero() -> Self {
+        Self {
+            q: Q::zeros(),
+            v: Q::zeros(),
+            z: [0.0; 2],
+            flex: FlexState::default(),
+        }
+    }
 }
 
 /// Linearised contact force of one wheel over a macro step (module docs of `coach`, "Coupling").
@@ -50,6 +65,12 @@ pub struct WheelLin {
     pub c: Matrix6<f64>,
     /// Estimated velocity of the rail's material point at the contact (partner), m/s.
     pub v_partner: Vector3<f64>,
+    /// Flexible wheelsets, at t_n, frame A: deformation at the contact, rim rotation about x_A,
+    /// and their material rates (zero for rigid wheelsets).
+    pub def0: Vector3<f64>,
+    pub rim0: f64,
+    pub def_rate0: Vector3<f64>,
+    pub rim_rate0: f64,
 }
 
 impl Default for WheelLin {
@@ -66,6 +87,10 @@ impl Default for WheelLin {
             k: Matrix6::zeros(),
             c: Matrix6::zeros(),
             v_partner: Vector3::zeros(),
+            def0: Vector3::zeros(),
+            rim0: 0.0,
+            def_rate0: Vector3::zeros(),
+            rim_rate0: 0.0,
         }
     }
 }
@@ -264,20 +289,49 @@ pub fn ws_kin(q: &Q, v: &Q, j: usize) -> WsKin {
     }
 }
 
+/// Deformation of one wheel's contact section (frame A): displacement, rim rotation about x_A,
+/// and their material rates (zero for a rigid wheelset).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SectionDef {
+    pub u: Vector3<f64>,
+    pub rim: f64,
+    pub u_rate: Vector3<f64>,
+    pub rim_rate: f64,
+}
+
+impl SectionDef {
+    /// Side `s` (0 left, 1 right) of a wheelset's deformation.
+    pub fn of(d: &Deformation, s: usize) -> Self {
+        Self {
+            u: d.contact[s],
+            rim: d.rim[s],
+            u_rate: d.contact_rate[s],
+            rim_rate: d.rim_rate[s],
+        }
+    }
+}
+
 /// Contact force and moment (about the wheelset centre) of one wheel at the sub-step state.
 pub fn contact_force(lin: &WheelLin, kin: &WsKin, tau: f64) -> (Vector3<f64>, Vector3<f64>) {
+    contact_force_def(lin, kin, tau, &SectionDef::default())
+}
+
+/// As [`contact_force`] for a wheel whose contact section is deformed by `def`: the
+/// linearisation acts on the displacement and velocity of the deformed contact point.
+pub fn contact_force_def(lin: &WheelLin, kin: &WsKin, tau: f64, def: &SectionDef) -> (Vector3<f64>, Vector3<f64>) {
     if !lin.active {
         return (Vector3::zeros(), Vector3::zeros());
     }
     let arm = kin.rot * lin.r_a;
-    let d = kin.u + arm - lin.r_a;
+    let d = kin.u + arm - lin.r_a + kin.rot * def.u;
     let omega = kin.omega_a + kin.rot * Vector3::new(0.0, kin.spin_rate, 0.0);
-    let vp = kin.du + omega.cross(&arm);
+    let vp = kin.du + omega.cross(&arm) + kin.rot * def.u_rate;
     let dd = d - lin.d0 - lin.v_partner * tau;
-    let dth = small_rotation(&(kin.rot * lin.rot0.transpose()));
+    let e_x = kin.rot.column(0).into_owned();
+    let dth = small_rotation(&(kin.rot * lin.rot0.transpose())) + e_x * (def.rim - lin.rim0);
     let e = Vector6::new(dd.x, dd.y, dd.z, dth.x, dth.y, dth.z);
     let dv = vp - lin.v0;
-    let dw = omega - lin.omega0;
+    let dw = omega - lin.omega0 + e_x * (def.rim_rate - lin.rim_rate0);
     let ed = Vector6::new(dv.x, dv.y, dv.z, dw.x, dw.y, dw.z);
     let fm = lin.k * e + lin.c * ed;
     let f = lin.f0 + Vector3::new(fm[0], fm[1], fm[2]);
@@ -285,8 +339,23 @@ pub fn contact_force(lin: &WheelLin, kin: &WsKin, tau: f64) -> (Vector3<f64>, Ve
     (f, m + arm.cross(&f))
 }
 
-/// Accelerations of all coordinates and rates of the Dahl states at local time tau in the step.
+/// Accelerations of all coordinates and rates of the Dahl states at local time tau in the step
+/// (rigid wheelsets: the modal coordinates of `s` are not read).
 pub fn rhs(p: &CoachParams, g: &Geometry, s: &State, lins: &[WheelLin], tau: f64) -> (Q, [f64; 2]) {
+    rhs_flex(p, g, None, s, lins, tau, None)
+}
+
+/// As [`rhs`], with flexible wheelsets when `flex` is given: their modal accelerations go to
+/// `modal_acc` (the `coach::flexible` module docs).
+pub fn rhs_flex(
+    p: &CoachParams,
+    g: &Geometry,
+    flex: Option<&FlexWheelsets>,
+    s: &State,
+    lins: &[WheelLin],
+    tau: f64,
+    mut modal_acc: Option<&mut [[f64; MAX_MODAL]; 4]>,
+) -> (Q, [f64; 2]) {
     let (q, v) = (&s.q, &s.v);
     let qc = q.fixed_rows::<7>(0).into_owned();
     let vc = v.fixed_rows::<7>(0).into_owned();
@@ -302,6 +371,12 @@ pub fn rhs(p: &CoachParams, g: &Geometry, s: &State, lins: &[WheelLin], tau: f64
     let mut qc_extra = SVector::<f64, 7>::zeros();
     let mut zdot = [0.0; 2];
     let kin: [WsKin; 4] = std::array::from_fn(|j| ws_kin(q, v, j));
+    let defs: [Deformation; 4] = match flex {
+        Some(fw) => std::array::from_fn(|j| fw.deformation(&s.flex.q[j], &s.flex.v[j], v[WS + 6 * j + 5])),
+        None => [Deformation::default(); 4],
+    };
+    // Primary-suspension forces on each wheelset's journals (frame A), left and right.
+    let mut journal_force = [[Vector3::zeros(); 2]; 4];
     for k in 0..2 {
         let u_bl = g.t_bl[k] * qc;
         let du_bl = g.t_bl[k] * vc;
@@ -364,13 +439,17 @@ pub fn rhs(p: &CoachParams, g: &Geometry, s: &State, lins: &[WheelLin], tau: f64
             let j = 2 * k + a;
             let lx = if a == 0 { p.semi_wheelbase } else { -p.semi_wheelbase };
             let w = &kin[j];
-            for side in [1.0, -1.0] {
+            for (si, side) in [1.0, -1.0].into_iter().enumerate() {
                 let r_bf = Vector3::new(lx, side * p.primary_semi_spacing, p.primary_height - p.bogie_height);
                 let r_a = Vector3::new(0.0, side * p.primary_semi_spacing, p.primary_height - p.rolling_radius);
                 let (x_bf, dx_bf) = point(&u_bf, &du_bf, &r_bf);
                 let arm = w.rot * r_a;
-                let x_ws = w.u + arm - r_a;
-                let dx_ws = w.du + w.omega_a.cross(&arm);
+                let mut x_ws = w.u + arm - r_a;
+                let mut dx_ws = w.du + w.omega_a.cross(&arm);
+                if let Some(fw) = flex {
+                    x_ws += w.rot * (defs[j].journal[si] - fw.journal_ref[j][si]);
+                    dx_ws += w.rot * defs[j].journal_rate[si];
+                }
                 let d = x_bf - x_ws;
                 let dd = dx_bf - dx_ws;
                 let s = &p.primary;
@@ -382,6 +461,9 @@ pub fn rhs(p: &CoachParams, g: &Geometry, s: &State, lins: &[WheelLin], tau: f64
                 apply(&mut f_bf[k], &r_bf, &f);
                 f_ws[j] -= f;
                 m_ws[j] -= arm.cross(&f);
+                if flex.is_some() {
+                    journal_force[j][si] = -(w.rot.transpose() * f);
+                }
             }
         }
     }
@@ -416,12 +498,21 @@ pub fn rhs(p: &CoachParams, g: &Geometry, s: &State, lins: &[WheelLin], tau: f64
             let mut f = f_ws[j];
             let mut m = m_ws[j];
             f.z -= p.wheelset.mass * grav;
+            let mut contact_a = [Vector3::zeros(); 2];
             for side in 0..2 {
                 if let Some(lin) = lins.get(2 * j + side) {
-                    let (fc, mc) = contact_force(lin, w, tau);
+                    let (fc, mc) = contact_force_def(lin, w, tau, &SectionDef::of(&defs[j], side));
                     f += fc;
                     m += mc;
+                    if flex.is_some() {
+                        contact_a[side] = w.rot.transpose() * fc;
+                    }
                 }
+            }
+            if let (Some(fw), Some(acc_m)) = (flex, modal_acc.as_deref_mut()) {
+                let mut wgen = [0.0; MAX_MODAL];
+                fw.forces(&contact_a, &journal_force[j], &mut wgen);
+                fw.accelerations(&s.flex.q[j], &s.flex.v[j], v[WS + 6 * j + 5], &wgen, &mut acc_m[j]);
             }
             let i = WS + 6 * j;
             let roll = q[i + 3];
@@ -530,11 +621,7 @@ mod tests {
         // at this instant, so I_xx φ̈ = ψ̇ I_yy χ̇ (the rate of change of the spin momentum).
         let p = CoachParams::default().undamped();
         let g = Geometry::new(&p);
-        let mut s = State {
-            q: Q::zeros(),
-            v: Q::zeros(),
-            z: [0.0; 2],
-        };
+        let mut s = State::zero();
         let (yaw_rate, spin) = (0.2, 240.0);
         s.v[WS + 4] = yaw_rate;
         s.v[WS + 5] = spin;
@@ -558,11 +645,7 @@ mod tests {
     fn preloads_hold_every_body_at_rest() {
         let p = CoachParams::default();
         let g = Geometry::new(&p);
-        let s = State {
-            q: Q::zeros(),
-            v: Q::zeros(),
-            z: [0.0; 2],
-        };
+        let s = State::zero();
         // Each wheel carries Q straight up at its tape circle.
         let lins: Vec<WheelLin> = (0..8)
             .map(|i| {

@@ -6,8 +6,11 @@ use railcosim_shared::{
     WheelState,
 };
 
+use nalgebra::Vector3;
+
 use super::Coach;
-use super::dynamics::{Q, WS};
+use super::dynamics::{Q, WS, ws_kin};
+use super::flexible::MAX_MODAL;
 
 /// Outcome of [`Coach::settle`].
 #[derive(Debug, Clone, PartialEq)]
@@ -96,6 +99,10 @@ impl Coach {
                 self.datum = saved_datum;
                 return Err(e.into());
             }
+            // Flexible wheelsets: the static deflection under the wheel loads aimed at (the
+            // results' forces scaled to the vertical load Q), so that the height solve sees a
+            // fixed wheelset and both converge together.
+            let flex_change = self.seat_flex(&results, Some(q_load));
             let fz: f64 = results.iter().map(|r| r.force[2]).sum();
             residual = fz - 8.0 * q_load;
             let mut kzz: f64 = results
@@ -114,7 +121,7 @@ impl Coach {
             }
             // 1e-6 of the weight: the contact geometry resolves the approach to ~1e-11 m, i.e.
             // ~0.1 N of a 2e9 N/m contact; a tighter test would chase that noise.
-            if residual.abs() < tolerance {
+            if residual.abs() < tolerance && flex_change < FLEX_TOLERANCE {
                 // Spin rates for zero longitudinal creepage: ξ = (v0 − χ̇ ρ) / v0 at the contact, so
                 // χ̇ / (1 − ξ) rolls freely (ρ the distance from the axle to the contact point).
                 for j in 0..4 {
@@ -130,7 +137,9 @@ impl Coach {
                     }
                 }
                 let spins: Vec<f64> = (0..4).map(|j| self.state.v[WS + 6 * j + 5]).collect();
+                let flex = self.state.flex;
                 self.state = saved;
+                self.state.flex = flex;
                 for (j, s) in spins.iter().enumerate() {
                     saved_spin(&mut self.state.v, j, *s);
                 }
@@ -146,6 +155,18 @@ impl Coach {
                 self.settled = true;
                 self.wheel_states(&mut wheels);
                 oracle.evaluate(&wheels, &mut results)?;
+                // The deflection under the seated loads themselves (≈ Q: a change far below the
+                // contact's resolution for a centred wheelset).
+                if self.flex.is_some() {
+                    for _ in 0..5 {
+                        let change = self.seat_flex(&results, None);
+                        self.wheel_states(&mut wheels);
+                        oracle.evaluate(&wheels, &mut results)?;
+                        if change < FLEX_TOLERANCE {
+                            break;
+                        }
+                    }
+                }
                 let residual = results.iter().map(|r| (r.force[2] - q_load).abs()).fold(0.0, f64::max);
                 return Ok(Settled {
                     datum: self.datum,
@@ -172,7 +193,53 @@ impl Coach {
     }
 }
 
+/// Largest change of a contact section's static deflection between two settle iterations at
+/// which the flexible wheelsets count as seated, m (1 nm: 0.002 N on a 2e9 N/m contact).
+const FLEX_TOLERANCE: f64 = 1e-9;
+
 impl Coach {
+    /// Sets the flexible wheelsets' modal coordinates to their static deflection (rates zero)
+    /// under the contact forces of `results` (scaled to the vertical load `aim` when given) and
+    /// the primary preloads at the journals, and fits the primary springs to the deflected
+    /// journals (`flexible` module docs, "Statics"). Returns the largest change of a contact
+    /// section's displacement, m (0 for rigid wheelsets).
+    pub fn seat_flex(&mut self, results: &[ContactResult], aim: Option<f64>) -> f64 {
+        let Some(f) = self.flex.as_mut() else {
+            return 0.0;
+        };
+        let preload = self.geo.primary_preload;
+        let mut change: f64 = 0.0;
+        for j in 0..4 {
+            let kin = ws_kin(&self.state.q, &self.state.v, j);
+            let rt = kin.rot.transpose();
+            let spin = kin.spin_rate;
+            let before = f.deformation(&self.state.flex.q[j], &self.state.flex.v[j], spin);
+            let force = |s: usize| {
+                let c = results
+                    .get(2 * j + s)
+                    .map(|r| Vector3::from(r.force))
+                    .unwrap_or_default();
+                match aim {
+                    Some(q) if c.z > 0.0 => c * (q / c.z),
+                    Some(q) => Vector3::new(0.0, 0.0, q),
+                    None => c,
+                }
+            };
+            let fa = [rt * force(0), rt * force(1)];
+            let pa = [rt * Vector3::new(0.0, 0.0, -preload); 2];
+            let mut w = [0.0; MAX_MODAL];
+            f.forces(&fa, &pa, &mut w);
+            f.static_coordinates(spin, &w, &mut self.state.flex.q[j]);
+            self.state.flex.v[j] = [0.0; MAX_MODAL];
+            let after = f.deformation(&self.state.flex.q[j], &self.state.flex.v[j], spin);
+            for s in 0..2 {
+                change = change.max((after.contact[s] - before.contact[s]).amax());
+                f.journal_ref[j][s] = after.journal[s];
+            }
+        }
+        change
+    }
+
     /// Vertical wheel forces of wheelset j at the current state (one evaluation of all wheels).
     fn wheelset_loads(&self, j: usize, oracle: &mut dyn ContactOracle) -> Result<[f64; 2], SettleError> {
         let mut wheels = vec![WheelState::default(); 8];

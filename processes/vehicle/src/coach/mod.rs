@@ -154,6 +154,7 @@
 
 pub mod dynamics;
 pub mod equilibrium;
+pub mod flexible;
 pub mod setup;
 pub mod summary;
 
@@ -166,7 +167,8 @@ use railcosim_shared::{ContactResult, ModelError, VehicleModel, WheelState};
 
 use crate::error::VehicleError;
 
-use dynamics::{BF, BL, CB, Geometry, NQ, Q, State, WS, WheelLin, rhs, ws_kin};
+use dynamics::{BF, BL, CB, Geometry, NQ, Q, SectionDef, State, WS, WheelLin, rhs, rhs_flex, ws_kin};
+use flexible::{Deformation, FlexWheelsets, MAX_MODAL};
 
 /// Mass and principal inertias of a body, kg and kg m².
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -234,6 +236,29 @@ pub struct CoachParams {
     pub derail_lateral: f64,
     /// Hold the wheelsets fixed (suspension-only runs on rigid supports, for tests).
     pub hold_wheelsets: bool,
+    /// Rigid or flexible wheelsets (`vehicle.wheelsets`).
+    pub wheelsets: Wheelsets,
+}
+
+/// The coach's wheelsets: rigid, or the built-in flexible wheelset ([`flexible`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Wheelsets {
+    Rigid,
+    Flexible {
+        /// Modes up to this frequency, Hz (`vehicle.wheelset_max_freq`).
+        max_freq_hz: f64,
+        /// Harmonics k = 0..=K (`vehicle.wheelset_harmonics`).
+        harmonics: usize,
+        /// Modal damping ratio (`vehicle.wheelset_damping`).
+        damping: f64,
+    },
+}
+
+impl Wheelsets {
+    /// Default highest modal frequency of the flexible wheelsets, Hz.
+    pub const MAX_FREQ_HZ: f64 = 1500.0;
+    /// Default number of harmonics of the flexible wheelsets.
+    pub const HARMONICS: usize = 6;
 }
 
 impl Default for CoachParams {
@@ -299,6 +324,7 @@ impl Default for CoachParams {
             climb_height: 0.01,
             derail_lateral: 0.05,
             hold_wheelsets: false,
+            wheelsets: Wheelsets::Rigid,
         }
     }
 }
@@ -357,6 +383,8 @@ pub fn wheel_name(i: usize) -> String {
 struct Previous {
     u: Vector3<f64>,
     rot: Matrix3<f64>,
+    /// Deformation of the contact section (frame A; zero for rigid wheelsets).
+    def: Vector3<f64>,
     normal_force: Vector3<f64>,
     n_patches: u32,
 }
@@ -380,6 +408,8 @@ pub struct Coach {
     /// Contact results whose linearisation was refused (normal stiffness not restoring).
     pub rejected_linearisations: u64,
     pub table: Table,
+    /// The modes of flexible wheelsets (None: rigid).
+    pub flex: Option<FlexWheelsets>,
 }
 
 impl Coach {
@@ -389,11 +419,7 @@ impl Coach {
     pub fn new(p: CoachParams, step: f64, output_every: u64) -> Self {
         let geo = Geometry::new(&p);
         let datum = -p.static_approach.unwrap_or(1.5 * geo.wheel_load / p.contact_stiffness);
-        let mut state = State {
-            q: Q::zeros(),
-            v: Q::zeros(),
-            z: [0.0; 2],
-        };
+        let mut state = State::zero();
         for j in 0..4 {
             state.v[WS + 6 * j + 5] = p.speed / p.rolling_radius;
         }
@@ -413,6 +439,38 @@ impl Coach {
             settled: false,
             rejected_linearisations: 0,
             table,
+            flex: None,
+        }
+    }
+
+    /// The coach of `p`, its flexible wheelsets' modes computed, or read from the mode cache in
+    /// `cache` (`railcosim_shared::cache::cache_dir()` in a run), when `p.wheelsets` asks for them.
+    pub fn build(p: CoachParams, step: f64, output_every: u64, cache: Option<&Path>) -> Result<Self, VehicleError> {
+        let wheelsets = p.wheelsets;
+        let mut coach = Self::new(p, step, output_every);
+        if let Wheelsets::Flexible {
+            max_freq_hz,
+            harmonics,
+            damping,
+        } = wheelsets
+        {
+            let section = crate::wheelset::builtin::section(crate::wheelset::builtin::MESH_SIZE);
+            let (set, _) = crate::wheelset::cache::modes(cache, &section, harmonics, max_freq_hz)?;
+            let modal = crate::wheelset::modal::ModalWheelset::builtin(&set, damping);
+            coach.flex = Some(FlexWheelsets::new(&modal)?);
+        }
+        Ok(coach)
+    }
+
+    /// Deformation of wheelset j's contacts and journals (zero for rigid wheelsets).
+    pub fn deformation(&self, j: usize) -> Deformation {
+        match &self.flex {
+            Some(f) => f.deformation(
+                &self.state.flex.q[j],
+                &self.state.flex.v[j],
+                self.state.v[WS + 6 * j + 5],
+            ),
+            None => Deformation::default(),
         }
     }
 
@@ -489,6 +547,14 @@ impl Coach {
                 None => row.extend([0.0; 10]),
             }
         }
+        for i in 0..8 {
+            let j = i / 2;
+            let rim = match &self.flex {
+                Some(_) => self.deformation(j).rim[i % 2],
+                None => 0.0,
+            };
+            row.push(q[WS + 6 * j + 3] + rim);
+        }
         row
     }
 
@@ -524,9 +590,11 @@ impl Coach {
     fn linearise(&mut self, contacts: &[ContactResult]) -> [WheelLin; 8] {
         let mut lins = [WheelLin::default(); 8];
         let q_load = self.geo.wheel_load;
+        let defs: [Deformation; 4] = std::array::from_fn(|j| self.deformation(j));
         for (i, c) in contacts.iter().enumerate().take(8) {
             let j = i / 2;
             let kin = ws_kin(&self.state.q, &self.state.v, j);
+            let def = SectionDef::of(&defs[j], i % 2);
             let o = self.wheelset_centre(j);
             let p_ref = v3(c.reference_point);
             let arm = p_ref - o;
@@ -539,13 +607,13 @@ impl Coach {
                 self.rejected_linearisations += 1;
             }
             let (normals, normal_force, k, cm) = (lin.normals, lin.normal_force, lin.stiffness, lin.damping);
-            let d0 = kin.u + arm - r_a;
+            let d0 = kin.u + arm - r_a + kin.rot * def.u;
             let mut v_partner = Vector3::zeros();
             if let Some(prev) = &self.prev[i]
                 && prev.n_patches == c.n_patches
                 && c.n_patches > 0
             {
-                let d_prev = prev.u + prev.rot * r_a - r_a;
+                let d_prev = prev.u + prev.rot * (r_a + prev.def) - r_a;
                 let k_tt = k.fixed_view::<3, 3>(0, 0).into_owned();
                 if let Some(x) = normal_solve(&normals, &k_tt, &(normal_force - prev.normal_force)) {
                     let d_rail = (d0 - d_prev) - x;
@@ -555,6 +623,7 @@ impl Coach {
             self.prev[i] = Some(Previous {
                 u: kin.u,
                 rot: kin.rot,
+                def: def.u,
                 normal_force,
                 n_patches: c.n_patches,
             });
@@ -564,12 +633,16 @@ impl Coach {
                 m0: v3(c.moment),
                 r_a,
                 d0,
-                v0: kin.du + omega.cross(&arm),
+                v0: kin.du + omega.cross(&arm) + kin.rot * def.u_rate,
                 omega0: omega,
                 rot0: kin.rot,
                 k,
                 c: cm,
                 v_partner,
+                def0: def.u,
+                rim0: def.rim,
+                def_rate0: def.u_rate,
+                rim_rate0: def.rim_rate,
             };
         }
         lins
@@ -622,6 +695,10 @@ impl Coach {
                 .max(cn / half)
                 .max(cn * b * b / self.p.wheelset.izz)
                 .max(cn * r0 * r0 / self.p.wheelset.iyy);
+            if let Some(f) = &self.flex {
+                let spin = (0..4).map(|j| self.state.v[WS + 6 * j + 5].abs()).fold(0.0, f64::max);
+                rate = rate.max(f.rate(spin, kn));
+            }
         }
         ((self.h * rate / 0.8).ceil() as usize).clamp(1, 10_000)
     }
@@ -708,25 +785,47 @@ impl Coach {
         let hs = self.h / n_sub as f64;
         let p = &self.p;
         let g = &self.geo;
-        let add = |s: &State, dq: &Q, dv: &Q, dz: &[f64; 2], f: f64| State {
-            q: s.q + dq * f,
-            v: s.v + dv * f,
-            z: [s.z[0] + f * dz[0], s.z[1] + f * dz[1]],
+        let flex = self.flex.as_ref();
+        let nm = flex.map_or(0, |f| f.n);
+        type Modal = [[f64; MAX_MODAL]; 4];
+        let add = |s: &State, dq: &Q, dv: &Q, dz: &[f64; 2], fq: &Modal, fv: &Modal, f: f64| {
+            let mut out = State {
+                q: s.q + dq * f,
+                v: s.v + dv * f,
+                z: [s.z[0] + f * dz[0], s.z[1] + f * dz[1]],
+                flex: s.flex,
+            };
+            for j in 0..4 {
+                for m in 0..nm {
+                    out.flex.q[j][m] += f * fq[j][m];
+                    out.flex.v[j][m] += f * fv[j][m];
+                }
+            }
+            out
         };
         let mut s = self.state;
+        let mut a = [[[0.0; MAX_MODAL]; 4]; 4];
         for m in 0..n_sub {
             let tau = m as f64 * hs;
-            let (a1, z1) = rhs(p, g, &s, lins, tau);
-            let s2 = add(&s, &s.v, &a1, &z1, hs / 2.0);
-            let (a2, z2) = rhs(p, g, &s2, lins, tau + hs / 2.0);
-            let s3 = add(&s, &s2.v, &a2, &z2, hs / 2.0);
-            let (a3, z3) = rhs(p, g, &s3, lins, tau + hs / 2.0);
-            let s4 = add(&s, &s3.v, &a3, &z3, hs);
-            let (a4, z4) = rhs(p, g, &s4, lins, tau + hs);
+            let (a1, z1) = rhs_flex(p, g, flex, &s, lins, tau, Some(&mut a[0]));
+            let s2 = add(&s, &s.v, &a1, &z1, &s.flex.v, &a[0], hs / 2.0);
+            let (a2, z2) = rhs_flex(p, g, flex, &s2, lins, tau + hs / 2.0, Some(&mut a[1]));
+            let s3 = add(&s, &s2.v, &a2, &z2, &s2.flex.v, &a[1], hs / 2.0);
+            let (a3, z3) = rhs_flex(p, g, flex, &s3, lins, tau + hs / 2.0, Some(&mut a[2]));
+            let s4 = add(&s, &s3.v, &a3, &z3, &s3.flex.v, &a[2], hs);
+            let (a4, z4) = rhs_flex(p, g, flex, &s4, lins, tau + hs, Some(&mut a[3]));
             s.q += (s.v + (s2.v + s3.v) * 2.0 + s4.v) * (hs / 6.0);
             s.v += (a1 + (a2 + a3) * 2.0 + a4) * (hs / 6.0);
             for k in 0..2 {
                 s.z[k] = (s.z[k] + hs / 6.0 * (z1[k] + 2.0 * (z2[k] + z3[k]) + z4[k])).clamp(-1.0, 1.0);
+            }
+            for j in 0..4 {
+                for i in 0..nm {
+                    let vq = s.flex.v[j][i] + 2.0 * (s2.flex.v[j][i] + s3.flex.v[j][i]) + s4.flex.v[j][i];
+                    let va = a[0][j][i] + 2.0 * (a[1][j][i] + a[2][j][i]) + a[3][j][i];
+                    s.flex.q[j][i] += hs / 6.0 * vq;
+                    s.flex.v[j][i] += hs / 6.0 * va;
+                }
             }
         }
         self.state = s;
@@ -769,6 +868,9 @@ pub fn columns() -> Vec<String> {
             c.push(format!("c{i}.{d}"));
         }
     }
+    for i in 0..8 {
+        c.push(format!("c{i}.rim_roll"));
+    }
     c
 }
 
@@ -808,6 +910,10 @@ impl VehicleModel for Coach {
             let vel = kin.du + Vector3::new(self.p.speed, 0.0, 0.0);
             let q = &self.state.q;
             let section = [0.0, side * self.p.wheel_half_spacing, -r0];
+            let def = match &self.flex {
+                Some(_) => SectionDef::of(&self.deformation(j), i % 2),
+                None => SectionDef::default(),
+            };
             *w = WheelState {
                 origin: arr(&o),
                 angles: [q[WS + 6 * j + 4], q[WS + 6 * j + 3], 0.0],
@@ -815,7 +921,10 @@ impl VehicleModel for Coach {
                 angular_velocity: arr(&kin.omega_a),
                 spin_angle: q[WS + 6 * j + 5],
                 spin_rate: kin.spin_rate,
-                section_origin: section,
+                section_origin: arr(&(Vector3::from(section) + def.u)),
+                section_rotation: [def.rim, 0.0, 0.0],
+                section_velocity: arr(&def.u_rate),
+                section_angular_velocity: [def.rim_rate, 0.0, 0.0],
                 nominal_contact: section,
                 nominal_radius: r0,
                 ..Default::default()

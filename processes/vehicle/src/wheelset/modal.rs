@@ -115,6 +115,29 @@ impl ModalWheelset {
         }
     }
 
+    /// The modal model of the built-in wheelset's modes: observation points at the two taping
+    /// lines (r = 0.46 m, y = ±0.75 m: left, right), the rims r >= 0.40 m for their section
+    /// rotation, the journal circles at ±1.0 m (left, right).
+    pub fn builtin(set: &ModeSet, damping: f64) -> ModalWheelset {
+        use super::statics::{builtin_case, nearest, rim_nodes};
+        let case = builtin_case(&set.section, 1.0, set.harmonics);
+        let m = &set.mesh;
+        let points: Vec<usize> = case.contacts.iter().map(|&p| nearest(m, p)).collect();
+        let rims = vec![rim_nodes(m, 1.0), rim_nodes(m, -1.0)];
+        let journals: Vec<Vec<usize>> = case
+            .journals
+            .iter()
+            .map(|j| {
+                (0..m.nodes.len())
+                    .filter(|&i| {
+                        (m.nodes[i][0] - j[0]).abs() < 1e-7 && (m.nodes[i][1] - j[1]).abs() <= 0.5 * j[2] + 1e-7
+                    })
+                    .collect()
+            })
+            .collect();
+        ModalWheelset::new(set, &points, &rims, &journals, damping)
+    }
+
     /// Generalised forces of point forces (F_r, F_φ, F_y) at the observation points (azimuth φ)
     /// and bearing forces (down, along e_φ(0), axial) at the journals.
     pub fn forces(&self, point: &[([f64; 3], f64)], journal: &[[f64; 3]]) -> Vec<C> {
