@@ -4,8 +4,11 @@
 //! vehicle 1, see [`crate::coach`]). The layout keys (`speed`, the coach's `bogie_semi_spacing`
 //! and `semi_wheelbase`, the null vehicle's `wheels`) are read by `railcosim_shared::layout`, as
 //! the track reads them. Coach keys: `speed` (m/s, default 400 km/h), `initial_lateral`
-//! (m, leading wheelset, default 3 mm), `wheelsets = "rigid"` (`"flexible"` is refused until the
-//! flexible wheelset exists), and optional overrides: `carbody_mass`, `bogie_mass`,
+//! (m, leading wheelset, default 3 mm), `wheelsets = "rigid" | "flexible"` (default rigid; flexible:
+//! the built-in flexible wheelset's modes, [`crate::coach::flexible`]) with, for flexible ones
+//! only, `wheelset_max_freq` (Hz, modes up to it, 50..3000, default 1500),
+//! `wheelset_harmonics` (K, harmonics k = 0..=K, 1..12, default 6) and `wheelset_damping`
+//! (modal damping ratio, 0..0.2, default 0.001), and optional overrides: `carbody_mass`, `bogie_mass`,
 //! `wheelset_mass`, `bolster_mass`, `bolster_izz`, `primary_kx|ky|kz|cx|cy|cz`,
 //! `secondary_kx|ky|kz|cy|cz`, `antiroll`, `wheel_half_spacing` (m, lateral position of the wheel
 //! profile origins in frame A, 0.75), `friction_moment`, `friction_angle`,
@@ -13,7 +16,8 @@
 
 use railcosim_shared::{Range, RunConfig, ScenarioDoc, ScenarioError, VehicleModel};
 
-use crate::coach::{Coach, CoachParams};
+use crate::coach::{Coach, CoachParams, Wheelsets};
+use crate::error::VehicleError;
 use crate::null::NullVehicle;
 use crate::wickens::{Wickens, WickensParams};
 
@@ -37,15 +41,39 @@ impl CoachParams {
         let s = doc.section("vehicle");
         let _ = s.has("model");
         let wheelsets = s.choice("wheelsets", "rigid", &["rigid", "flexible"])?;
-        if wheelsets == "flexible" {
-            return Err(s.error(
-                "wheelsets",
-                "flexible wheelsets are not implemented yet (a later issue); use wheelsets = \"rigid\"",
-            ));
-        }
         let pos = Range::Positive;
         let nn = Range::NonNegative;
         let mut p = d.clone();
+        let max_freq_hz = s.f64(
+            "wheelset_max_freq",
+            Wheelsets::MAX_FREQ_HZ,
+            Range::Closed(50.0, 3000.0),
+            "Hz",
+        )?;
+        let harmonics = s.usize("wheelset_harmonics", Wheelsets::HARMONICS, 1, 12)?;
+        let damping = s.f64(
+            "wheelset_damping",
+            crate::wheelset::modal::DEFAULT_DAMPING,
+            Range::Closed(0.0, 0.2),
+            "",
+        )?;
+        p.wheelsets = if wheelsets == "flexible" {
+            Wheelsets::Flexible {
+                max_freq_hz,
+                harmonics,
+                damping,
+            }
+        } else {
+            for key in ["wheelset_max_freq", "wheelset_harmonics", "wheelset_damping"] {
+                if s.has(key) {
+                    return Err(s.error(
+                        key,
+                        "is a key of flexible wheelsets only: set vehicle.wheelsets = \"flexible\" or remove it",
+                    ));
+                }
+            }
+            Wheelsets::Rigid
+        };
         // Speed and wheelset positions: the layout the track reads too.
         let layout = railcosim_shared::VehicleLayout::read(&s)?;
         p.speed = layout.speed;
@@ -136,12 +164,17 @@ impl VehicleConfig {
         }
     }
 
-    pub fn build(&self, run: &RunConfig) -> Box<dyn VehicleModel> {
-        match self {
+    /// The model, flexible wheelsets' modes read from the mode cache
+    /// (`railcosim_shared::cache::cache_dir()`) or computed and stored there.
+    pub fn build(&self, run: &RunConfig) -> Result<Box<dyn VehicleModel>, VehicleError> {
+        Ok(match self {
             VehicleConfig::Wickens(p) => Box::new(Wickens::new(*p, run.step, run.output_every())),
-            VehicleConfig::Coach(p) => Box::new(Coach::new(p.clone(), run.step, run.output_every())),
+            VehicleConfig::Coach(p) => {
+                let cache = railcosim_shared::cache::cache_dir();
+                Box::new(Coach::build(p.clone(), run.step, run.output_every(), Some(&cache))?)
+            }
             VehicleConfig::Null { wheels, speed } => Box::new(NullVehicle::new(*wheels, *speed, run.step)),
-        }
+        })
     }
 }
 
@@ -174,9 +207,34 @@ mod tests {
 
     #[test]
     fn flexible_wheelsets_bad_values_and_unknown_keys_are_refused() {
-        let e = VehicleConfig::from_doc(&doc("[vehicle]\nmodel = \"coach\"\nwheelsets = \"flexible\"\n")).unwrap_err();
+        let c = VehicleConfig::from_doc(&doc(
+            "[vehicle]\nmodel = \"coach\"\nwheelsets = \"flexible\"\nwheelset_max_freq = 800\nwheelset_harmonics = 4\n",
+        ))
+        .unwrap();
+        let VehicleConfig::Coach(p) = &c else { panic!("{c:?}") };
+        assert_eq!(
+            p.wheelsets,
+            Wheelsets::Flexible {
+                max_freq_hz: 800.0,
+                harmonics: 4,
+                damping: 0.001
+            }
+        );
+        let e = VehicleConfig::from_doc(&doc("[vehicle]\nmodel = \"coach\"\nwheelsets = \"elastic\"\n")).unwrap_err();
         assert_eq!(e.key, "vehicle.wheelsets");
-        assert!(e.problem.contains("not implemented"), "{e}");
+        let e = VehicleConfig::from_doc(&doc(
+            "[vehicle]\nmodel = \"coach\"\nwheelsets = \"flexible\"\nwheelset_max_freq = 5000\n",
+        ))
+        .unwrap_err();
+        assert_eq!(e.key, "vehicle.wheelset_max_freq");
+        let e = VehicleConfig::from_doc(&doc(
+            "[vehicle]\nmodel = \"coach\"\nwheelsets = \"flexible\"\nwheelset_harmonics = 0\n",
+        ))
+        .unwrap_err();
+        assert_eq!(e.key, "vehicle.wheelset_harmonics");
+        let e = VehicleConfig::from_doc(&doc("[vehicle]\nmodel = \"coach\"\nwheelset_harmonics = 4\n")).unwrap_err();
+        assert_eq!(e.key, "vehicle.wheelset_harmonics");
+        assert!(e.problem.contains("flexible"), "{e}");
         let e = VehicleConfig::from_doc(&doc("[vehicle]\nmodel = \"coach\"\ncarbody_mass = -1\n")).unwrap_err();
         assert_eq!(e.key, "vehicle.carbody_mass");
         let e = VehicleConfig::from_doc(&doc("[vehicle]\nmodel = \"coach\"\nspeed = -3\n")).unwrap_err();

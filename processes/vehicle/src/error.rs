@@ -72,6 +72,8 @@ pub enum CoachRunError {
     #[error("the coach needs 8 contact models, got {0}")]
     ContactCount(usize),
     #[error(transparent)]
+    Vehicle(#[from] VehicleError),
+    #[error(transparent)]
     Settle(#[from] SettleError),
     #[error(
         "static equilibrium: wheelset(s) {wheelsets:?} cannot be seated on the rails at vehicle.initial_lateral = {initial_lateral} m (beyond the flange clearance?)"

@@ -15,7 +15,7 @@ fn main() -> anyhow::Result<()> {
     let ctx = Context::from_env()?;
     let doc = ctx.scenario()?;
     let run = RunConfig::from_doc(&doc)?;
-    let mut model = VehicleConfig::from_doc(&doc)?.build(&run);
+    let mut model = VehicleConfig::from_doc(&doc)?.build(&run)?;
     run_vehicle(ctx, &mut *model)?;
     Ok(())
 }

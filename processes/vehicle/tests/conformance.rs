@@ -28,6 +28,8 @@ trait Fixture {
     const MODEL: &'static str;
     /// Whether the model moves at all (the null vehicle does not).
     const DYNAMIC: bool;
+    /// Further `[vehicle]` keys of this variant of the model.
+    const KEYS: &'static str = "";
     fn config(y0: f64) -> (VehicleConfig, RunConfig) {
         let lateral = if Self::DYNAMIC {
             format!("initial_lateral = {y0:e}\n")
@@ -35,8 +37,9 @@ trait Fixture {
             String::new()
         };
         let text = format!(
-            "[run]\nstep = 1.0e-4\n\n[vehicle]\nmodel = \"{}\"\n{lateral}",
-            Self::MODEL
+            "[run]\nstep = 1.0e-4\n\n[vehicle]\nmodel = \"{}\"\n{lateral}{}",
+            Self::MODEL,
+            Self::KEYS
         );
         let doc = ScenarioDoc::parse(&text, "conformance.toml").expect("scenario parses");
         (
@@ -46,7 +49,7 @@ trait Fixture {
     }
     fn build(y0: f64) -> Box<dyn VehicleModel> {
         let (c, run) = Self::config(y0);
-        c.build(&run)
+        c.build(&run).expect("the model builds")
     }
 }
 
@@ -60,6 +63,14 @@ struct Coach;
 impl Fixture for Coach {
     const MODEL: &'static str = "coach";
     const DYNAMIC: bool = true;
+}
+
+/// The coach with flexible wheelsets (modes to 1 kHz, k <= 4, to keep the test short).
+struct FlexibleCoach;
+impl Fixture for FlexibleCoach {
+    const MODEL: &'static str = "coach";
+    const DYNAMIC: bool = true;
+    const KEYS: &'static str = "wheelsets = \"flexible\"\nwheelset_max_freq = 1000\nwheelset_harmonics = 4\n";
 }
 
 struct Null;
@@ -271,6 +282,7 @@ macro_rules! conformance {
 
 conformance!(wickens, super::Wickens);
 conformance!(coach, super::Coach);
+conformance!(flexible_coach, super::FlexibleCoach);
 conformance!(null, super::Null);
 
 /// Every vehicle model the process can build has its line above.

@@ -41,7 +41,8 @@ impl CoachRun {
         if contacts.len() != 8 {
             return Err(CoachRunError::ContactCount(contacts.len()));
         }
-        let mut coach = Coach::new(p.clone(), run.step, run.output_every());
+        let cache = railcosim_shared::cache::cache_dir();
+        let mut coach = Coach::build(p.clone(), run.step, run.output_every(), Some(&cache))?;
         let mut rails = vec![RailState::default(); 8];
         track.rail_states(&mut rails);
         let speed = coach.p.speed;
