@@ -19,6 +19,15 @@
 //!
 //!   ξ = (v_w − v_r)·x / V,   η = (v_w − v_r)·y / V,   φ = (ω_w − ω_r)·n / V  (1/m).
 //!
+//! A flexible wheelset's wheel is placed by its deformed rim cross-section at the contact
+//! (`WheelState.section_*`, frame A): the rigid surface of revolution translated by
+//! u = `section_origin` − `nominal_contact` and turned by the small rotation θ =
+//! `section_rotation` about the nominal section origin s0 = `nominal_contact`, i.e. centre
+//! o + R_A (s0 + u − R_θ s0) and axes R_A R_θ; its material velocity adds the section's
+//! deformation rates (`section_velocity` u̇, `section_angular_velocity` θ̇):
+//! v_w = v_o + ω_w × (p − o) + R_A u̇ + (R_A θ̇) × (p − o − R_A (s0 + u)), ω_w += R_A θ̇.
+//! A rigid wheelset (u = 0, θ = 0, or no `nominal_contact` given) is placed by frame A alone.
+//!
 //! # The contact reference (`reference`, `rigid_slip`)
 //!
 //! A patch's frame — its reference point P (origin, the spin centre of the creepages) and its
@@ -338,15 +347,23 @@ impl WheelRailContact {
         self.refs.get(k).copied()
     }
 
-    /// The wheel placement of a wheel state (rigid wheel: frame A).
+    /// The wheel placement of a wheel state: frame A, moved with the deformed rim section of a
+    /// flexible wheelset (module docs, "Frames and kinematics").
     pub fn wheel_placement(&self, side: Side, wheel: &WheelState) -> WheelPlacement {
-        WheelPlacement {
+        let rot = axle_rotation(wheel.angles[0], wheel.angles[1]);
+        let mut wp = WheelPlacement {
             centre: v3(wheel.origin),
-            rot: axle_rotation(wheel.angles[0], wheel.angles[1]),
+            rot,
             side,
             taping_half_distance: self.geometry.wheelset.taping_half_distance(),
             nominal_radius: self.geometry.wheelset.nominal_radius,
+        };
+        if let Some((u, turn)) = section_deformation(wheel) {
+            let s0 = v3(wheel.nominal_contact);
+            wp.centre += rot * (s0 + u - turn * s0);
+            wp.rot = rot * turn;
         }
+        wp
     }
 
     /// The rail placement: nominal, moved by the rail state, at the wheel's x.
@@ -820,6 +837,22 @@ struct Scalars {
     speed: f64,
 }
 
+/// The deformation of a wheel's rim section (frame A): translation u and rotation R_θ, None
+/// for a rigid wheel (no deformation and no deformation rate, or no `nominal_contact` to
+/// measure it from).
+fn section_deformation(wheel: &WheelState) -> Option<(Vector3<f64>, Matrix3<f64>)> {
+    if wheel.nominal_contact == [0.0; 3] {
+        return None;
+    }
+    let u = v3(wheel.section_origin) - v3(wheel.nominal_contact);
+    let theta = v3(wheel.section_rotation);
+    let still = wheel.section_velocity == [0.0; 3] && wheel.section_angular_velocity == [0.0; 3];
+    if u == Vector3::zeros() && theta == Vector3::zeros() && still {
+        return None;
+    }
+    Some((u, Rotation3::from_scaled_axis(theta).into_inner()))
+}
+
 /// Kinematic context of one wheel and its rail.
 struct Kin {
     o: Vector3<f64>,
@@ -871,7 +904,9 @@ impl ContactModel for WheelRailContact {
         // so only relative positions matter) and shifted back to the wheel's x at the end.
         let x_w = wheel.origin[0];
         let mut wp = self.wheel_placement(side, wheel);
-        wp.centre.x = 0.0;
+        wp.centre.x -= x_w;
+        let mut o = v3(wheel.origin);
+        o.x = 0.0;
         let rp = self.rail_placement(side, rail, 0.0);
         self.last.clear();
         self.refs.clear();
@@ -879,11 +914,19 @@ impl ContactModel for WheelRailContact {
             contact: contact as u32,
             ..Default::default()
         };
-        let r_a = wp.rot;
+        let r_a = axle_rotation(wheel.angles[0], wheel.angles[1]);
+        let mut v_o = v3(wheel.velocity);
+        let mut omega_w = v3(wheel.angular_velocity) + r_a * Vector3::new(0.0, wheel.spin_rate, 0.0);
+        if section_deformation(wheel).is_some() {
+            // The section's deformation rates as a rigid motion about o (module docs).
+            let w_s = r_a * v3(wheel.section_angular_velocity);
+            v_o += r_a * v3(wheel.section_velocity) - w_s.cross(&(r_a * v3(wheel.section_origin)));
+            omega_w += w_s;
+        }
         let kin = Kin {
-            o: wp.centre,
-            v_o: v3(wheel.velocity),
-            omega_w: v3(wheel.angular_velocity) + r_a * Vector3::new(0.0, wheel.spin_rate, 0.0),
+            o,
+            v_o,
+            omega_w,
             r: rp.origin,
             v_r: v3(rail.velocity),
             omega_r: v3(rail.angular_velocity),
