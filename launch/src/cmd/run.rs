@@ -247,6 +247,13 @@ pub fn execute(
     let scenario_path = scenario_path.canonicalize()?;
     let run_dir = run_dir.canonicalize()?;
 
+    // Flexible wheelsets: their modes computed (or found) in the cache now, so that the vehicle
+    // process reads them at start instead of computing them before its Hello.
+    if let railcosim_vehicle::config::VehicleConfig::Coach(p) = &checked.vehicle {
+        p.wheelsets
+            .modes(Some(&crate::cache::cache_dir()))
+            .context("the flexible wheelsets' modes")?;
+    }
     procset::remove_stale_nodes();
     let run_id: u64 = rand::random::<u64>() | 1;
     let steps = checked.run.steps();
@@ -391,7 +398,7 @@ fn assemble(checked: &Checked, run_dir: &Path, keep_parts: bool) -> anyhow::Resu
     }
     if joined.as_ref().is_ok_and(|j| j.rows > 0) {
         if let railcosim_vehicle::config::VehicleConfig::Coach(_) = &checked.vehicle {
-            coach_results(run_dir, checked.run.duration, &mut results);
+            coach_results(run_dir, checked.run.duration, track_cant(&checked.track), &mut results);
         }
         if let Err(e) = plot_run(run_dir) {
             eprintln!("warning: plots of {}: {e:#}", run_dir.display());
@@ -408,9 +415,18 @@ fn assemble(checked: &Checked, run_dir: &Path, keep_parts: bool) -> anyhow::Resu
     })
 }
 
-/// The coach's summary figures (static wheel loads, per-wheel maxima, limit cycle of ws1).
-fn coach_results(run_dir: &Path, duration: f64, results: &mut BTreeMap<String, serde_json::Value>) {
-    use railcosim_vehicle::coach::summary::summarise;
+/// The rail inclination of the track (a slope, 1/40).
+fn track_cant(track: &railcosim_track::config::TrackConfig) -> f64 {
+    use railcosim_track::config::TrackConfig;
+    match track {
+        TrackConfig::Fixed { cant } | TrackConfig::Rigid { cant, .. } => *cant,
+    }
+}
+
+/// The coach's summary figures (static wheel loads, per-wheel maxima, rim–rail angles, limit
+/// cycle of ws1).
+fn coach_results(run_dir: &Path, duration: f64, cant: f64, results: &mut BTreeMap<String, serde_json::Value>) {
+    use railcosim_vehicle::coach::summary::{rim_rail_angles, summarise};
     let Ok(table) = Table::read_csv(&run_dir.join("timeseries.csv")) else {
         return;
     };
@@ -431,6 +447,12 @@ fn coach_results(run_dir: &Path, duration: f64, results: &mut BTreeMap<String, s
         per_wheel(&|w| w.max_power_density_w_mm2),
     );
     results.insert("two_patch_fraction".into(), per_wheel(&|w| w.two_patch_fraction));
+    if let Some(a) = rim_rail_angles(&table, window, cant) {
+        results.insert(
+            "rim_rail_angle_mrad".into(),
+            a.iter().map(|x| x * 1e3).collect::<Vec<f64>>().into(),
+        );
+    }
     results.insert(
         "limit_cycle_amplitude_mm".into(),
         (s.limit_cycle_amplitude_m * 1e3).into(),
@@ -794,13 +816,14 @@ pub(crate) fn sig(v: f64, digits: i32) -> String {
 }
 
 /// Per-wheel results of the coach (arrays of eight), as (key, column head, scale).
-const WHEEL_COLUMNS: [(&str, &str, f64); 6] = [
+const WHEEL_COLUMNS: [(&str, &str, f64); 7] = [
     ("static_wheel_load_n", "static Fz kN", 1e-3),
     ("max_normal_force_n", "max Fn kN", 1e-3),
     ("max_lateral_force_n", "max |Fy| kN", 1e-3),
     ("max_pmax_mpa", "max pmax MPa", 1.0),
     ("max_power_density_w_mm2", "max P/A W/mm²", 1.0),
     ("two_patch_fraction", "two patches %", 100.0),
+    ("rim_rail_angle_mrad", "rim–rail mrad", 1.0),
 ];
 
 /// The lines of the results block: the leading wheelset's motion, a per-wheel table when the

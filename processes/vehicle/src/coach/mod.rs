@@ -259,6 +259,25 @@ impl Wheelsets {
     pub const MAX_FREQ_HZ: f64 = 1500.0;
     /// Default number of harmonics of the flexible wheelsets.
     pub const HARMONICS: usize = 6;
+
+    /// The modes of the built-in flexible wheelset these wheelsets need (None: rigid), from
+    /// the mode cache in `cache` or computed and stored there (the launcher calls this before
+    /// the processes start, so that the vehicle process finds them cached).
+    pub fn modes(
+        &self,
+        cache: Option<&Path>,
+    ) -> Result<Option<crate::wheelset::model::ModeSet>, crate::wheelset::WheelsetError> {
+        let Wheelsets::Flexible {
+            max_freq_hz, harmonics, ..
+        } = *self
+        else {
+            return Ok(None);
+        };
+        let section = crate::wheelset::builtin::section(crate::wheelset::builtin::MESH_SIZE);
+        Ok(Some(
+            crate::wheelset::cache::modes(cache, &section, harmonics, max_freq_hz)?.0,
+        ))
+    }
 }
 
 impl Default for CoachParams {
@@ -448,14 +467,7 @@ impl Coach {
     pub fn build(p: CoachParams, step: f64, output_every: u64, cache: Option<&Path>) -> Result<Self, VehicleError> {
         let wheelsets = p.wheelsets;
         let mut coach = Self::new(p, step, output_every);
-        if let Wheelsets::Flexible {
-            max_freq_hz,
-            harmonics,
-            damping,
-        } = wheelsets
-        {
-            let section = crate::wheelset::builtin::section(crate::wheelset::builtin::MESH_SIZE);
-            let (set, _) = crate::wheelset::cache::modes(cache, &section, harmonics, max_freq_hz)?;
+        if let (Some(set), Wheelsets::Flexible { damping, .. }) = (wheelsets.modes(cache)?, wheelsets) {
             let modal = crate::wheelset::modal::ModalWheelset::builtin(&set, damping);
             coach.flex = Some(FlexWheelsets::new(&modal)?);
         }
