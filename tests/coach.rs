@@ -101,3 +101,61 @@ fn one_wheel_swapped_to_the_fastsim_binary_starts_at_its_own_equilibrium() {
     );
     assert!(res <= tol && tol > 0.0, "{settle}");
 }
+
+#[test]
+fn flexible_wheelsets_centred_settle_and_widen_the_rim_rail_angle() {
+    // RR and FR on rigid rails (Kaiser 2012 §2.1): the same coach, centred at 200 km/h, the
+    // BEM contact; FR with the built-in flexible wheelset (modes to 1.5 kHz, k <= 6).
+    let angles = |extra: &[&str], name: &str| {
+        let dir = scratch(name);
+        let mut args = vec!["centred-200", "--set", "run.duration=0.02"];
+        args.extend_from_slice(extra);
+        let (out, summary) = run(&dir, &args);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let s = summary.expect("summary.json");
+        let settle = &s["settle"];
+        let (res, tol) = (
+            settle["residual_n"].as_f64().unwrap(),
+            settle["tolerance_n"].as_f64().unwrap(),
+        );
+        assert!(res <= tol && tol > 0.0, "{name}: {settle}");
+        // Settled: every wheel starts at the static load Q = 56.0 kN and stays there (0.5 %).
+        let t = timeseries(&dir);
+        for i in 0..8 {
+            let f = t.series(&format!("c{i}.fn")).unwrap();
+            let worst = f.iter().map(|v| (v - f[0]).abs()).fold(0.0, f64::max);
+            assert!((f[0] - 56.0e3).abs() < 0.01 * 56.0e3, "{name} c{i}: {} N", f[0]);
+            assert!(worst < 0.005 * f[0], "{name} c{i}.fn strays {worst} N");
+        }
+        let a: Vec<f64> = s["results"]["rim_rail_angle_mrad"]
+            .as_array()
+            .expect("rim_rail_angle_mrad")
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert_eq!(a.len(), 8);
+        a
+    };
+    let rr = angles(&[], "coach-rr");
+    let fr = angles(&["--set", "vehicle.wheelsets=flexible"], "coach-fr");
+    // RR: the rim stands upright on the 1:40 rail head, atan(1/40) = 24.995 mrad.
+    for a in &rr {
+        assert!((a - 24.995).abs() < 0.01, "RR rim-rail angle {a} mrad");
+    }
+    // FR: the static camber of the loaded wheelset (top outward) adds to it on every wheel.
+    // Reference: the FE statics of the same wheelset and load, solved on the mesh directly
+    // (not through the modes), for the same harmonics k <= 6; the modes to 1.5 kHz carry
+    // most of it (measured 86 %, the rest lies in the truncated modes).
+    let fe = railcosim_vehicle::wheelset::statics::builtin(railcosim_vehicle::wheelset::builtin::MESH_SIZE, 56.0e3, 6)
+        .expect("FE statics");
+    let camber = fe.camber_change_mrad[0];
+    assert!(camber > 0.5, "FE camber {camber} mrad");
+    for (i, (f, r)) in fr.iter().zip(&rr).enumerate() {
+        assert!(f > r, "wheel {i}: FR {f} mrad not above RR {r} mrad");
+        let d = f - r;
+        assert!(
+            d > 0.7 * camber && d < 1.05 * camber,
+            "wheel {i}: FR − RR = {d} mrad against the FE's static camber {camber} mrad"
+        );
+    }
+}

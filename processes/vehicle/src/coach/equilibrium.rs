@@ -145,28 +145,26 @@ impl Coach {
                 }
                 let mut unseated = Vec::new();
                 let mut seat_iterations = 0;
-                for j in 0..4 {
-                    let (seated, its) = self.seat_wheelset(j, oracle)?;
-                    seat_iterations += its;
-                    if !seated {
-                        unseated.push(j + 1);
+                // Flexible wheelsets: the spin rates and the seating change the force directions
+                // a little (the creep forces vanish); their deflection follows (still scaled to
+                // Q: a fixed point on the loads themselves diverges, the contact being ~40 times
+                // stiffer than the wheelset) and the wheelsets are seated again.
+                for round in 0..4 {
+                    unseated.clear();
+                    for j in 0..4 {
+                        let (seated, its) = self.seat_wheelset(j, oracle)?;
+                        seat_iterations += its;
+                        if !seated {
+                            unseated.push(j + 1);
+                        }
+                    }
+                    self.wheel_states(&mut wheels);
+                    oracle.evaluate(&wheels, &mut results)?;
+                    if self.flex.is_none() || round == 3 || self.seat_flex(&results, Some(q_load)) < FLEX_TOLERANCE {
+                        break;
                     }
                 }
                 self.settled = true;
-                self.wheel_states(&mut wheels);
-                oracle.evaluate(&wheels, &mut results)?;
-                // The deflection under the seated loads themselves (≈ Q: a change far below the
-                // contact's resolution for a centred wheelset).
-                if self.flex.is_some() {
-                    for _ in 0..5 {
-                        let change = self.seat_flex(&results, None);
-                        self.wheel_states(&mut wheels);
-                        oracle.evaluate(&wheels, &mut results)?;
-                        if change < FLEX_TOLERANCE {
-                            break;
-                        }
-                    }
-                }
                 let residual = results.iter().map(|r| (r.force[2] - q_load).abs()).fold(0.0, f64::max);
                 return Ok(Settled {
                     datum: self.datum,
