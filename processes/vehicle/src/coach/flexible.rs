@@ -38,9 +38,21 @@
 //!   k >= 1: W_a = Σ (−F_z U_r + F_y U_y) − Σ P_z J,  W_b = Σ F_x U_φ − Σ P_x J.
 //!
 //! The contact's moment is not projected (the patch sits at the node). Centrifugal stiffening
-//! is neglected (see [`crate::wheelset::modal`]). The modal coordinates are integrated with the
-//! coach (classical RK4 on the same sub-steps, their rates taking part in the sub-step count),
-//! the contact linearisation acting on the deformed contact point inside the step.
+//! is neglected (see [`crate::wheelset::modal`]).
+//!
+//! # Time step
+//!
+//! The modal coordinates are integrated with the coach (classical RK4 on the same sub-steps),
+//! the contact linearisation acting on the deformed contact point inside the step. Their rate
+//! bound |λ| <= hypot(√(ω_max² + k_c Σ|U|²) + 2 k_max Ω, c_c Σ|U|²) (k_c, c_c the contact's
+//! normal stiffness and creep damping on the rim) enters the sub-step count at RK4's
+//! stability, h |λ| <= 2 (its region reaches 2.8 on both axes; the rigid rates at 0.8, for
+//! accuracy): the highest modes are the edge of the truncation and RK4 damps them numerically
+//! by about (hω)⁶/144 per step (1.5 kHz at a 0.1 ms sub-step, hω = 0.94: 0.5 % per step;
+//! 600 Hz: 2e-5, far below the modal damping's 2πζ = 0.6 % per period). The built-in
+//! wheelset, modes to 1.5 kHz, at 200 km/h with the FASTSIM contact: ω_max = 9357 rad/s,
+//! Σ|U|² = 0.042 1/kg, |K_tt| = 1.5e9 N/m, |C_tt| = 2.9e5 N s/m: |λ| <= 1.8e4 1/s, one
+//! sub-step at h = 0.1 ms (`examples/flexible_step.rs`).
 //!
 //! # Statics
 //!

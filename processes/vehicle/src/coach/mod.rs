@@ -696,8 +696,10 @@ impl Coach {
     fn substeps(&self, lins: &[WheelLin]) -> usize {
         let half = 0.5 * self.p.wheelset.mass;
         let mut rate = self.geo.omega_suspension;
+        let mut modal_rate: f64 = 0.0;
         let r0 = self.p.rolling_radius;
         let b = self.p.wheel_half_spacing;
+        let spin = (0..4).map(|j| self.state.v[WS + 6 * j + 5].abs()).fold(0.0, f64::max);
         for l in lins.iter().filter(|l| l.active) {
             let kn = l.k.fixed_view::<3, 3>(0, 0).norm();
             let cn = l.c.fixed_view::<3, 3>(0, 0).norm();
@@ -708,11 +710,17 @@ impl Coach {
                 .max(cn * b * b / self.p.wheelset.izz)
                 .max(cn * r0 * r0 / self.p.wheelset.iyy);
             if let Some(f) = &self.flex {
-                let spin = (0..4).map(|j| self.state.v[WS + 6 * j + 5].abs()).fold(0.0, f64::max);
-                rate = rate.max(f.rate(spin, kn));
+                modal_rate = modal_rate.max(f.rate(spin, kn).hypot(cn * f.contact_weight));
             }
         }
-        ((self.h * rate / 0.8).ceil() as usize).clamp(1, 10_000)
+        if let Some(f) = &self.flex {
+            modal_rate = modal_rate.max(f.rate(spin, 0.0));
+        }
+        // The modal rates to RK4's stability (|h λ| <= 2.8 on both axes, here 2), not to its
+        // accuracy: the highest modes are the truncation's edge (`flexible` module docs,
+        // "Time step").
+        let n = (self.h * rate / 0.8).ceil().max((self.h * modal_rate / 2.0).ceil());
+        (n as usize).clamp(1, 10_000)
     }
 
     /// Errs naming the first non-finite coordinate and how many there are.
