@@ -64,7 +64,12 @@ pub struct Header {
 ///
 /// For a rigid wheelset the rim cross-section moves with frame A; for a flexible wheelset the
 /// `section_*` fields add the elastic deformation of the rim cross-section at the nominal
-/// contact location.
+/// contact location. All `section_*` fields are in frame A (which follows the rigid motion but
+/// not the spin); the deformation is `section_origin` − `nominal_contact` and the small
+/// rotation `section_rotation` about the nominal origin, so a contact model places the wheel
+/// profile's surface of revolution at o + R_A (s0 + u − R_θ s0) with axes R_A R_θ
+/// (s0 = `nominal_contact`, u the deformation). A state whose `nominal_contact` is all zero,
+/// or whose section equals it without rotation or rates, is a rigid wheel.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
 #[type_name("railcosim::WheelState")]
@@ -87,15 +92,19 @@ pub struct WheelState {
     pub section_origin: [f64; 3],
     /// Small rotations of the rim cross-section about A's axes due to deformation, rad.
     pub section_rotation: [f64; 3],
-    /// Deformation velocity of the rim cross-section origin, in frame A, m/s.
+    /// Deformation velocity of the rim cross-section origin, in frame A, m/s: the material
+    /// rate of the particle passing through the contact (for a spinning wheelset it includes
+    /// its motion through the axle-frame deformation pattern), added to the rigid velocity.
     pub section_velocity: [f64; 3],
-    /// Deformation angular velocity of the rim cross-section, in frame A, rad/s.
+    /// Deformation angular velocity of the rim cross-section, in frame A, rad/s (material
+    /// rate, as `section_velocity`), added to the wheel's angular velocity.
     pub section_angular_velocity: [f64; 3],
     /// Nominal contact position, in frame A, m (where deformation was evaluated).
     pub nominal_contact: [f64; 3],
     /// Nominal rolling radius r0 of this wheel, m.
     pub nominal_radius: f64,
-    /// Reserved for modal deformation data of flexible wheelsets.
+    /// Reserved for modal deformation data of flexible wheelsets (unused: the coach's flexible
+    /// wheelsets publish their deformation in the `section_*` fields).
     pub flex: [f64; FLEX_SLOTS],
 }
 

@@ -1,5 +1,6 @@
 //! The coach: Manchester benchmark vehicle 1 (Iwnicki 1998) with Kaiser's topology — carbody,
-//! two bolsters with dry-friction yaw damping, two bogie frames, four rigid wheelsets — running at
+//! two bolsters with dry-friction yaw damping, two bogie frames, four rigid wheelsets (or
+//! flexible ones: the modes of the built-in wheelset on each, [`flexible`]) — running at
 //! constant speed v0 on straight track (Manchester benchmark vehicle 1, Iwnicki 1998, with Kaiser's bolsters).
 //!
 //! # Frames, coordinates, units
@@ -124,7 +125,9 @@
 //! normal forces, N), `c{i}.fx|fy|fz` (resultant force on the wheel, inertial, N),
 //! `c{i}.creep_fx|creep_fy` (tangential forces in the contact planes, summed), `c{i}.pmax_mpa`,
 //! `c{i}.max_power_density_w_mm2` (maxima over the patches), `c{i}.contact_angle` (first patch,
-//! rad), `c{i}.n_patches`. Displacements (m, rad) are from the static equilibrium in the frame
+//! rad), `c{i}.n_patches`; per contact `c{i}.rim_roll` (rad: roll of the rim cross-section at
+//! the contact about x, the wheelset's roll plus, for flexible wheelsets, the elastic rim
+//! rotation). Displacements (m, rad) are from the static equilibrium in the frame
 //! moving at v0 (`ws1.x` is the deviation from v0 t + 10.78 m); `spin_rate` is absolute (rad/s).
 //! The row at t_n holds the state at t_n and the contact results computed from it.
 //!
