@@ -7,7 +7,7 @@
 use std::time::Instant;
 
 use railcosim_contact::model::ContactConfig;
-use railcosim_shared::{ContactResult, RailState, ScenarioDoc, TrackModel, VehicleModel, WheelState};
+use railcosim_shared::{ContactResult, RailState, ScenarioDoc, VehicleModel, WheelState};
 use railcosim_vehicle::coach::setup::CoachRun;
 
 fn main() {
