@@ -56,6 +56,10 @@ pub enum VehicleError {
     },
     #[error(transparent)]
     Output(#[from] OutputError),
+    #[error("the flexible wheelsets' modes")]
+    Modes(#[from] crate::wheelset::WheelsetError),
+    #[error(transparent)]
+    TooManyModes(#[from] crate::coach::flexible::TooManyModes),
 }
 
 /// Why an in-process coach run ([`crate::coach::setup::CoachRun`]) cannot be built or run.
@@ -67,6 +71,8 @@ pub enum CoachRunError {
     NotCoach,
     #[error("the coach needs 8 contact models, got {0}")]
     ContactCount(usize),
+    #[error(transparent)]
+    Vehicle(#[from] VehicleError),
     #[error(transparent)]
     Settle(#[from] SettleError),
     #[error(
