@@ -96,8 +96,12 @@ fn last_patch(dir: &Path, contact: u32) -> Option<PatchMap> {
 
 /// Local maxima across the patch of `values` (per element): for each lateral column the
 /// largest value over x, then the columns that exceed both neighbours (a plateau counts once,
-/// at its middle) and reach a tenth of the largest. Returns (y in mm, value), in order of y.
+/// at its middle), reach a tenth of the largest and stand out by their prominence — the drop
+/// to the higher of the two lowest points that separate them from a higher value (or the
+/// patch's edge) — of at least `PROMINENCE` of the largest (ripples of the element grid do
+/// not count). Returns (y in mm, value), in order of y.
 pub fn lateral_maxima(map: &PatchMap, values: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    const PROMINENCE: f64 = 0.15;
     let g = map.grid;
     let column: Vec<f64> = (0..g.ny)
         .map(|iy| (0..g.nx).map(|ix| values[g.index(ix, iy)]).fold(0.0, f64::max))
@@ -107,6 +111,21 @@ pub fn lateral_maxima(map: &PatchMap, values: &[f64]) -> (Vec<f64>, Vec<f64>) {
     if !(top > 0.0) {
         return (ys, vs);
     }
+    // The lowest value between `from` and the first value above `v` in direction `step`
+    // (0 past the edge of the patch).
+    let floor = |from: usize, v: f64, step: isize| -> f64 {
+        let mut low = v;
+        let mut i = from as isize + step;
+        while i >= 0 && (i as usize) < g.ny {
+            let c = column[i as usize];
+            if c > v {
+                return low;
+            }
+            low = low.min(c);
+            i += step;
+        }
+        0.0
+    };
     let mut iy = 0;
     while iy < g.ny {
         // The run of equal values starting at iy.
@@ -118,9 +137,12 @@ pub fn lateral_maxima(map: &PatchMap, values: &[f64]) -> (Vec<f64>, Vec<f64>) {
         let right = if end + 1 == g.ny { 0.0 } else { column[end + 1] };
         let v = column[iy];
         if v > left && v > right && v >= 0.1 * top {
-            let mid = (iy + end) / 2;
-            ys.push(g.centre(0, mid).1 * 1e3);
-            vs.push(v);
+            let prominence = v - floor(iy, v, -1).max(floor(end, v, 1));
+            if prominence >= PROMINENCE * top {
+                let mid = (iy + end) / 2;
+                ys.push(g.centre(0, mid).1 * 1e3);
+                vs.push(v);
+            }
         }
         iy = end + 1;
     }
@@ -143,8 +165,9 @@ mod tests {
             x0: 0.0,
             y0: -4e-3,
         };
-        // Columns: a large hump at y = -2 mm, a small one at +2 mm, a tiny ripple at +4 mm.
-        let col = [0.0, 1.0, 5.0, 1.0, 0.5, 2.0, 2.0, 0.3, 0.4];
+        // Columns: a large hump at y = -2 mm, a smaller one at +1.5 mm, a ripple at +4 mm
+        // (below a tenth of the largest) and a shoulder at -4 mm (too little prominence).
+        let col = [0.6, 0.5, 5.0, 1.0, 0.5, 2.0, 2.0, 0.3, 0.4];
         let mut v = vec![0.0; grid.len()];
         for iy in 0..9 {
             v[grid.index(1, iy)] = col[iy];
