@@ -2,6 +2,7 @@
 //! points; evaluation of v, dv/du and d²v/du² (in mm inside, SI at the API).
 
 use super::*;
+use crate::table::Table;
 
 /// One analytic piece of a curve, in mm: v(u) for u in [u0, u1].
 #[derive(Debug, Clone)]
@@ -124,23 +125,25 @@ impl Profile {
     }
 
     pub(super) fn eval_mm(&self, u: f64) -> [f64; 3] {
+        self.shape.eval_mm(u)
+    }
+
+    /// This profile resampled on a uniform grid of about `step` m for O(1) evaluation (cubic
+    /// Hermite of the exact value and slope at the nodes, module `table`); cells whose
+    /// interpolation error exceeds `tol` m keep the exact evaluation. Same name, kind and domain.
+    pub fn tabulated(&self, step: f64, tol: f64) -> Profile {
+        let table = Table::new(self.shape.clone(), self.umin, self.umax, step * 1e3, tol * 1e3);
+        Profile {
+            shape: Shape::Table(Box::new(table)),
+            ..self.clone()
+        }
+    }
+
+    /// Cells of a [`Profile::tabulated`] profile that keep the exact evaluation (0 otherwise).
+    pub fn exact_cells(&self) -> usize {
         match &self.shape {
-            Shape::Spline(sp) => sp.eval(u),
-            Shape::Pieces(pieces) => {
-                // Pieces are sorted by u; pick the first whose range contains u.
-                let mut best = &pieces[0];
-                for p in pieces {
-                    let (a, b) = p.range();
-                    if u >= a && u <= b {
-                        best = p;
-                        break;
-                    }
-                    if u > b {
-                        best = p;
-                    }
-                }
-                best.eval(u)
-            }
+            Shape::Table(t) => t.exact_cells,
+            _ => 0,
         }
     }
 
@@ -205,5 +208,29 @@ impl Profile {
             umin,
             umax,
         })
+    }
+}
+
+impl Shape {
+    pub(super) fn eval_mm(&self, u: f64) -> [f64; 3] {
+        match self {
+            Shape::Table(t) => t.eval_mm(u),
+            Shape::Spline(sp) => sp.eval(u),
+            Shape::Pieces(pieces) => {
+                // Pieces are sorted by u; pick the first whose range contains u.
+                let mut best = &pieces[0];
+                for p in pieces {
+                    let (a, b) = p.range();
+                    if u >= a && u <= b {
+                        best = p;
+                        break;
+                    }
+                    if u > b {
+                        best = p;
+                    }
+                }
+                best.eval(u)
+            }
+        }
     }
 }

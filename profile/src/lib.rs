@@ -84,6 +84,8 @@ pub const FLANGE_BACK_S: f64 = -0.070;
 enum Shape {
     Pieces(Vec<Piece>),
     Spline(Spline),
+    /// A uniform-grid resampling of another shape ([`Profile::tabulated`]).
+    Table(Box<table::Table>),
 }
 
 /// A wheel or rail profile: a smooth curve v(u) over [u_min, u_max] (see the module doc for the
@@ -107,6 +109,7 @@ mod builtin;
 mod curve;
 mod dimensions;
 mod readers;
+mod table;
 
 use curve::{Piece, Spline};
 

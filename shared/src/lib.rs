@@ -11,6 +11,7 @@
 //! - [`latency`]: HDR latency histograms per hop;
 //! - [`output`]: the time-history table each process writes.
 
+pub mod cache;
 pub mod coupling;
 pub mod error;
 pub mod frames;

@@ -13,6 +13,8 @@
 //! - [`null`]: zero forces, for measuring the protocol alone;
 //! - [`profile`]: S1002 and 60E1 profiles and profile file readers;
 //! - [`geometry`]: rigid wheelset-on-track contact geometry (roll, contact points, Δr);
+//! - [`geometry_table`]: contact geometry tables (scan windows in the relative pose, tabulated
+//!   profiles; bincode cache) for the FASTSIM model's regions;
 //! - [`interpenetration`]: the undeformed gap field of a patch from the 3-D surfaces;
 //! - [`regions`]: the interpenetration regions of a wheel on its rail (patches continuous in the pose);
 //! - [`surface_slip`]: the rigid slip on the actual surfaces (`rigid_slip = "surface"`);
@@ -32,6 +34,7 @@ pub mod error;
 pub mod fastsim;
 pub mod fftconv;
 pub mod geometry;
+pub mod geometry_table;
 pub mod grid;
 pub mod hertz;
 pub mod influence;

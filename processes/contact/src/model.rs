@@ -10,7 +10,7 @@ use crate::linear::LinearCreep;
 use crate::null::NullContact;
 use crate::profile::{Profile, ProfileKind};
 use crate::standin::StandinContact;
-use crate::wheel_rail::{PatchModel, Reference, RigidSlip, WheelRailContact, WheelRailSettings};
+use crate::wheel_rail::{GeometryMode, PatchModel, Reference, RigidSlip, WheelRailContact, WheelRailSettings};
 
 /// Contact models that the process can serve.
 pub const MODELS: &[&str] = &["bem", "fastsim", "linear", "standin", "null"];
@@ -137,11 +137,29 @@ fn wheel_rail(
         creep_override: Default::default(),
         reference,
         rigid_slip,
+        geometry: geometry_mode(s, model)?,
     };
     let geometry = WheelsetGeometry::new(wheel, rail, track, wheelset).map_err(|e| s.error("model", e.to_string()))?;
     Ok(ContactConfig::WheelRail {
         settings,
         geometry: Box::new(geometry),
+    })
+}
+
+/// The key `geometry` (table | online): the geometry tables of [`crate::geometry_table`] or the
+/// whole wheel profile scanned at every solve. Default: `table` for FASTSIM, `online` for the
+/// BEM (whose gap field is exact in either mode; the tables only give its regions).
+fn geometry_mode(s: &Section<'_>, model: &str) -> Result<GeometryMode, ScenarioError> {
+    let default = if model == "fastsim" {
+        GeometryMode::Table
+    } else {
+        GeometryMode::Online
+    };
+    let name = s.choice("geometry", default.name(), &GeometryMode::NAMES)?;
+    Ok(if name == "table" {
+        GeometryMode::Table
+    } else {
+        GeometryMode::Online
     })
 }
 

@@ -100,6 +100,17 @@ impl Regions {
     }
 }
 
+/// The scan slices of a wheel profile: its domain at about [`COARSE_STEP`], every
+/// [`FINE_DIVISIONS`]-th slice of the fixed fine grid.
+pub fn coarse_slices(wheel: &Profile) -> Vec<f64> {
+    let (a, b) = wheel.domain();
+    let n = (((b - a) / COARSE_STEP).ceil() as usize).max(2);
+    let nf = n * FINE_DIVISIONS;
+    (0..=n)
+        .map(|i| a + (b - a) * (i * FINE_DIVISIONS) as f64 / nf as f64)
+        .collect()
+}
+
 /// Scans the wheel profile for the interpenetration regions. Errors: `OffRail` when no slice
 /// of the wheel is above the rail, `Lifted` when none interpenetrates it.
 pub fn regions(
@@ -108,20 +119,79 @@ pub fn regions(
     rail: &Profile,
     rp: &RailPlacement,
 ) -> Result<Regions, GeometryError> {
+    scan(wheel, wp, rail, rp, None).unwrap_or_else(|| unreachable_window())
+}
+
+/// The regions from the scan slices of `mask` only (indices of [`coarse_slices`]): the same
+/// slices, refinement and regions as [`regions`] provided no slice outside the mask comes
+/// within [`REFINE_GAP`] of the rail. None (scan the whole profile instead) where an edge slice
+/// of a run of the mask is missing or has a gap below `edge_gap`, or where no masked slice is
+/// above the rail (the geometry tables' windows, [`crate::geometry_table`]).
+pub fn regions_windowed(
+    wheel: &Profile,
+    wp: &WheelPlacement,
+    rail: &Profile,
+    rp: &RailPlacement,
+    mask: &[bool],
+    edge_gap: f64,
+) -> Option<Result<Regions, GeometryError>> {
+    scan(wheel, wp, rail, rp, Some((mask, edge_gap.max(REFINE_GAP))))
+}
+
+/// Never reached: a scan without a window always answers.
+fn unreachable_window() -> Result<Regions, GeometryError> {
+    Err(GeometryError::Layout(
+        "region scan without a window gave no answer".into(),
+    ))
+}
+
+fn scan(
+    wheel: &Profile,
+    wp: &WheelPlacement,
+    rail: &Profile,
+    rp: &RailPlacement,
+    window: Option<(&[bool], f64)>,
+) -> Option<Result<Regions, GeometryError>> {
     let (a, b) = wheel.domain();
     let n = (((b - a) / COARSE_STEP).ceil() as usize).max(2);
     let nf = n * FINE_DIVISIONS;
     let s_of = |j: usize| a + (b - a) * j as f64 / nf as f64;
-    let coarse_s: Vec<f64> = (0..=n).map(|i| s_of(i * FINE_DIVISIONS)).collect();
-    let coarse = gap_slices(wheel, wp, rail, rp, &coarse_s);
+    let coarse = match window {
+        None => {
+            let coarse_s: Vec<f64> = (0..=n).map(|i| s_of(i * FINE_DIVISIONS)).collect();
+            gap_slices(wheel, wp, rail, rp, &coarse_s)
+        }
+        Some((mask, edge_gap)) => {
+            if mask.len() != n + 1 {
+                return None;
+            }
+            let idx: Vec<usize> = (0..=n).filter(|&i| mask[i]).collect();
+            let s: Vec<f64> = idx.iter().map(|&i| s_of(i * FINE_DIVISIONS)).collect();
+            let mut coarse = vec![None; n + 1];
+            for (&i, sl) in idx.iter().zip(gap_slices(wheel, wp, rail, rp, &s)) {
+                coarse[i] = sl;
+            }
+            // Every edge of a run of the mask (not an end of the profile) must be clear of the rail.
+            for i in idx.iter().copied() {
+                let edge = (i > 0 && !mask[i - 1]) || (i < n && !mask[i + 1]);
+                if edge && !coarse[i].is_some_and(|s: GapSlice| s.gap >= edge_gap) {
+                    return None;
+                }
+            }
+            coarse
+        }
+    };
     let gap = |o: &Option<GapSlice>| o.map_or(f64::INFINITY, |s| s.gap);
     let smallest = coarse.iter().map(gap).fold(f64::INFINITY, f64::min);
     if !smallest.is_finite() {
-        return Err(GeometryError::OffRail {
+        if window.is_some() {
+            return None;
+        }
+        return Some(Err(GeometryError::OffRail {
             side: wp.side,
             y_mm: wp.centre.y * 1e3,
             why: "no part of the wheel is above the rail".into(),
-        });
+        }));
     }
     // Fine slices of the refined cells (fixed positions on the wheel profile).
     let mut fine: Vec<(usize, Option<GapSlice>)> = Vec::new();
@@ -141,10 +211,10 @@ pub fn regions(
     }
     let smallest = fine.iter().map(|(_, s)| gap(s)).fold(smallest, f64::min);
     if !(smallest < 0.0) {
-        return Err(GeometryError::Lifted {
+        return Some(Err(GeometryError::Lifted {
             side: wp.side,
             gap_mm: smallest * 1e3,
-        });
+        }));
     }
     // Runs of interpenetrating slices, closed by interpolated zero crossings; the ridge to the
     // previous run is the highest gap of the slices since it (infinite across a missing slice).
@@ -249,12 +319,12 @@ pub fn regions(
         out.ridge_points = points;
     }
     if out.regions.is_empty() {
-        return Err(GeometryError::Lifted {
+        return Some(Err(GeometryError::Lifted {
             side: wp.side,
             gap_mm: 0.0,
-        });
+        }));
     }
-    Ok(out)
+    Some(Ok(out))
 }
 
 /// The region of the union of runs.

@@ -96,6 +96,7 @@ use crate::bem::{BemContact, BemSettings};
 use crate::error::{ContactError, PatchError};
 use crate::fastsim::{FastsimSolution, fastsim};
 use crate::geometry::{GeometryError, RailPlacement, Side, WheelPlacement, WheelsetGeometry};
+use crate::geometry_table::TableGeometry;
 use crate::grid::{ContactFrame, GapField, Grid};
 use crate::hertz::{Hertz, KalkerCoefficients};
 use crate::interpenetration::{PatchOptions, field_around};
@@ -194,6 +195,27 @@ pub const PRESSURE_CENTRE_ITERATIONS: usize = 8;
 /// The `pressure-centre` iteration stops when the reference moves less than this, m.
 pub const PRESSURE_CENTRE_TOLERANCE: f64 = 1e-6;
 
+/// Where the interpenetration regions come from (`[contact] geometry`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GeometryMode {
+    /// The whole wheel profile scanned at every solve on the exact profiles.
+    Online,
+    /// The scan windows of [`crate::geometry_table`] on the tabulated profiles (FASTSIM: the
+    /// ellipse's curvatures too; the BEM's gap field stays on the exact profiles).
+    Table,
+}
+
+impl GeometryMode {
+    pub const NAMES: [&'static str; 2] = ["table", "online"];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            GeometryMode::Online => "online",
+            GeometryMode::Table => "table",
+        }
+    }
+}
+
 /// Parameters of the wheel–rail contact of one wheel.
 #[derive(Debug, Clone)]
 pub struct WheelRailSettings {
@@ -215,6 +237,8 @@ pub struct WheelRailSettings {
     pub reference: Reference,
     /// The BEM's rigid slip (FASTSIM: the plane's only, whatever this says).
     pub rigid_slip: RigidSlip,
+    /// On-line geometry or the geometry tables.
+    pub geometry: GeometryMode,
 }
 
 /// Creepages that replace the kinematic ones, each independently (None: from the motion).
@@ -256,6 +280,7 @@ impl Default for WheelRailSettings {
             creep_override: CreepOverride::default(),
             reference: Reference::Weighted,
             rigid_slip: RigidSlip::Surface,
+            geometry: GeometryMode::Online,
         }
     }
 }
@@ -282,6 +307,10 @@ pub struct WheelRailContact {
     /// Per patch of the last solve (as `last`): the reference frame, contact angle and the
     /// solves the reference took (pressure-centre: 1 + re-solves).
     refs: Vec<(ContactFrame, f64, usize)>,
+    /// The geometry tables and tabulated profiles (`geometry = "table"`).
+    table: Option<TableGeometry>,
+    /// Solves whose regions came from a table window, and from the whole-profile scan.
+    table_served: (u64, u64),
 }
 
 /// Per-patch result in inertial vectors.
@@ -313,12 +342,16 @@ impl WheelRailContact {
         let bem = (0..MAX_PATCHES)
             .map(|_| BemContact::new(bem_settings))
             .collect::<Result<Vec<_>, _>>();
+        let table = (settings.geometry == GeometryMode::Table)
+            .then(|| TableGeometry::new(&geometry, &railcosim_shared::cache::cache_dir()));
         Ok(Self {
             settings,
             geometry,
             bem: bem?,
             last: Vec::new(),
             refs: Vec::new(),
+            table,
+            table_served: (0, 0),
         })
     }
 
@@ -336,6 +369,20 @@ impl WheelRailContact {
     /// reference took (1, or 1 + the re-solves of `pressure-centre`).
     pub fn patch_reference(&self, k: usize) -> Option<(ContactFrame, f64, usize)> {
         self.refs.get(k).copied()
+    }
+
+    /// Solves whose regions came from a table window and from the whole-profile scan (table
+    /// mode; both 0 on-line).
+    pub fn table_served(&self) -> (u64, u64) {
+        self.table_served
+    }
+
+    /// The profiles the FASTSIM ellipse is measured on: the tabulated ones in table mode.
+    fn ellipse_profiles(&self) -> (&crate::profile::Profile, &crate::profile::Profile) {
+        match &self.table {
+            Some(t) => (&t.wheel, &t.rail),
+            None => (&self.geometry.wheel, &self.geometry.rail),
+        }
     }
 
     /// The wheel placement of a wheel state (rigid wheel: frame A).
@@ -666,10 +713,10 @@ impl WheelRailContact {
     /// Curvature A (1/m) of the undeformed normal gap along the frame's x about its origin, from
     /// central differences ±sx of the exact surfaces.
     fn longitudinal_curvature(&self, f: &ContactFrame, ctx: &Kin, sx: f64) -> Option<f64> {
-        let geo = &self.geometry;
+        let (wheel, rail) = self.ellipse_profiles();
         let h = |x: f64| {
             let q = f.origin + f.x * x;
-            crate::interpenetration::gap_at(&geo.wheel, &ctx.wp, &geo.rail, &ctx.rp, &q, &f.n)
+            crate::interpenetration::gap_at(wheel, &ctx.wp, rail, &ctx.rp, &q, &f.n)
         };
         let a = (h(sx)? + h(-sx)? - 2.0 * h(0.0)?) / (2.0 * sx * sx);
         a.is_finite().then_some(a)
@@ -893,7 +940,19 @@ impl ContactModel for WheelRailContact {
         };
         let found = {
             let geo = &self.geometry;
-            match regions(&geo.wheel, &kin.wp, &geo.rail, &kin.rp) {
+            let scanned = match &self.table {
+                Some(t) => {
+                    let (found, windowed) = t.regions(&kin.wp, &kin.rp);
+                    if windowed {
+                        self.table_served.0 += 1;
+                    } else {
+                        self.table_served.1 += 1;
+                    }
+                    found
+                }
+                None => regions(&geo.wheel, &kin.wp, &geo.rail, &kin.rp),
+            };
+            match scanned {
                 Ok(found) => found,
                 Err(GeometryError::Lifted { .. }) => return Ok(result),
                 Err(e) => return Err(Box::new(e)),

@@ -1,0 +1,121 @@
+//! Building the window table of one wheelset geometry: per side, per node of the relative pose
+//! (lateral shift u_t of the taping-line point along the rail's e_u, roll φ of the axle in the
+//! rail's (e_u, e_v) plane, zero yaw) the runs of scan slices ([`crate::regions::coarse_slices`])
+//! whose rigid gap lies within [`super::WINDOW_HEIGHT`] of the smallest.
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::{ROLL_RANGE, ROLL_STEP, U_RANGE, U_STEP, WINDOW_HEIGHT};
+use crate::geometry::{RailPlacement, Side, WheelPlacement, WheelsetGeometry, gap_slices};
+use crate::profile::Profile;
+use crate::regions::coarse_slices;
+
+/// The windows of one side: `windows[i * n_roll + j]` are the inclusive runs of scan-slice
+/// indices at u_t = u0 + i du, φ = roll0 + j droll (empty: no slice above the rail).
+#[derive(Debug, Clone, PartialEq, bincode::Encode, bincode::Decode)]
+pub struct SideTable {
+    pub u0: f64,
+    pub du: f64,
+    pub n_u: usize,
+    pub roll0: f64,
+    pub droll: f64,
+    pub n_roll: usize,
+    pub windows: Vec<Vec<(u16, u16)>>,
+}
+
+/// The window tables of both sides of one wheelset geometry.
+#[derive(Debug, Clone, PartialEq, bincode::Encode, bincode::Decode)]
+pub struct GeometryTable {
+    /// Hash of the inputs ([`super::cache::key`]).
+    pub key: u64,
+    /// Number of scan slices (the windows index them).
+    pub slices: usize,
+    /// Left (0) and right (1).
+    pub sides: [SideTable; 2],
+}
+
+/// The wheel placement whose taping-line point lies at (u, r0) in the rail's profile frame
+/// with the axle rolled by φ in the (e_u, e_v) plane and no yaw relative to the rail.
+pub fn placement_at(geo: &WheelsetGeometry, side: Side, rp: &RailPlacement, u: f64, roll: f64) -> WheelPlacement {
+    let sg = side.sign();
+    let r0 = geo.wheelset.nominal_radius;
+    let d = geo.wheelset.taping_half_distance();
+    let (eu, ev) = (rp.e_u(), rp.e_v());
+    let ex = if rp.e_x().x >= 0.0 { rp.e_x() } else { -rp.e_x() };
+    let a: Vector3<f64> = (eu * roll.cos() + ev * roll.sin()) * sg;
+    let rot = Matrix3::from_columns(&[ex, a, ex.cross(&a)]);
+    let taping = rp.origin + eu * u + ev * r0;
+    WheelPlacement {
+        centre: taping - a * (sg * d),
+        rot,
+        side,
+        taping_half_distance: d,
+        nominal_radius: r0,
+    }
+}
+
+/// Inclusive runs of the slices whose gap is within `height` of the smallest.
+fn runs(gaps: &[f64], height: f64) -> Vec<(u16, u16)> {
+    let min = gaps.iter().cloned().fold(f64::INFINITY, f64::min);
+    let mut out = Vec::new();
+    if !min.is_finite() {
+        return out;
+    }
+    let mut start = None;
+    for (k, &g) in gaps.iter().enumerate() {
+        match (g <= min + height, start) {
+            (true, None) => start = Some(k),
+            (false, Some(s)) => {
+                out.push((s as u16, (k - 1) as u16));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(s) = start {
+        out.push((s as u16, (gaps.len() - 1) as u16));
+    }
+    out
+}
+
+impl SideTable {
+    fn build(geo: &WheelsetGeometry, wheel: &Profile, rail: &Profile, side: Side, samples: &[f64]) -> SideTable {
+        let rp = *geo.rail_placement(side);
+        let n_u = (2.0 * U_RANGE / U_STEP).round() as usize + 1;
+        let n_roll = (2.0 * ROLL_RANGE / ROLL_STEP).round() as usize + 1;
+        let mut windows = Vec::with_capacity(n_u * n_roll);
+        for i in 0..n_u {
+            let u = -U_RANGE + i as f64 * U_STEP;
+            for j in 0..n_roll {
+                let roll = -ROLL_RANGE + j as f64 * ROLL_STEP;
+                let wp = placement_at(geo, side, &rp, u, roll);
+                let gaps: Vec<f64> = gap_slices(wheel, &wp, rail, &rp, samples)
+                    .iter()
+                    .map(|s| s.map_or(f64::INFINITY, |s| s.gap))
+                    .collect();
+                windows.push(runs(&gaps, WINDOW_HEIGHT));
+            }
+        }
+        SideTable {
+            u0: -U_RANGE,
+            du: U_STEP,
+            n_u,
+            roll0: -ROLL_RANGE,
+            droll: ROLL_STEP,
+            n_roll,
+            windows,
+        }
+    }
+}
+
+impl GeometryTable {
+    /// Builds the tables of both sides on the (tabulated) profiles `wheel`, `rail` placed by `geo`.
+    pub fn build(geo: &WheelsetGeometry, wheel: &Profile, rail: &Profile, key: u64) -> GeometryTable {
+        let samples = coarse_slices(wheel);
+        GeometryTable {
+            key,
+            slices: samples.len(),
+            sides: [Side::Left, Side::Right].map(|side| SideTable::build(geo, wheel, rail, side, &samples)),
+        }
+    }
+}
