@@ -37,6 +37,24 @@ fn main() {
             })
         })
         .collect();
+    if std::env::args().any(|a| a == "--loop") {
+        // For a profiler: table-mode solves only.
+        let settings = WheelRailSettings {
+            model: PatchModel::Fastsim,
+            rigid_slip: RigidSlip::Plane,
+            geometry: GeometryMode::Table,
+            ..Default::default()
+        };
+        let Ok(mut c) = WheelRailContact::new(settings, geom.clone()) else {
+            return;
+        };
+        for _ in 0..100 {
+            for w in &poses {
+                let _ = std::hint::black_box(c.solve(0, 0, w, &rail, v));
+            }
+        }
+        return;
+    }
     let mut results: Vec<Vec<ContactResult>> = Vec::new();
     for mode in [GeometryMode::Online, GeometryMode::Table] {
         let settings = WheelRailSettings {
@@ -97,6 +115,26 @@ fn main() {
             let p = railcosim_contact::geometry_table::relative_pose(&wp, &rp);
             if let Some(m) = table.table.sides[0].window(&p, table.table.slices) {
                 sizes.push(m.iter().filter(|&&b| b).count() as f64);
+                let r =
+                    railcosim_contact::regions::regions_windowed(&table.wheel, &wp, &table.rail, &rp, &m, 0.3e-3, 0.5);
+                if r.is_none() {
+                    let runs: Vec<usize> = (0..m.len())
+                        .filter(|&i| m[i] && (i == 0 || !m[i - 1] || i + 1 == m.len() || !m[i + 1]))
+                        .collect();
+                    println!(
+                        "fallback at y {:.2} mm, roll {:.2} mrad: window edges {:?}",
+                        w.origin[1] * 1e3,
+                        p.roll * 1e3,
+                        runs
+                    );
+                }
+            } else {
+                println!(
+                    "outside at u {:.2} mm roll {:.2} yaw {:.2}",
+                    p.u * 1e3,
+                    p.roll * 1e3,
+                    p.yaw * 1e3
+                );
             }
         }
         println!("window slices: median {} of {}", median(sizes), table.table.slices);

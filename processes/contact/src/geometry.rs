@@ -269,6 +269,9 @@ struct Slice {
     theta: f64,
     u: f64,
     point: Vector3<f64>,
+    /// Rail height and slope at u (profile frame).
+    rail_z: f64,
+    rail_slope: f64,
 }
 
 impl WheelsetGeometry {
@@ -572,13 +575,20 @@ struct Scan<'a> {
 impl Scan<'_> {
     /// Gap of one wheel slice, minimised over θ (Newton).
     fn slice(&self, wp: &WheelPlacement, rp: &RailPlacement, s: f64) -> Option<Slice> {
+        self.slice_from(wp, rp, s, 0.0).map(|(sl, _)| sl)
+    }
+
+    /// [`Scan::slice`] with Newton started at θ0 (a neighbouring slice's angle); also whether
+    /// Newton converged (false: stopped where the gap is not convex in θ).
+    fn slice_from(&self, wp: &WheelPlacement, rp: &RailPlacement, s: f64, theta0: f64) -> Option<(Slice, bool)> {
         let [f, _, _] = self.wheel.eval(s)?;
         let r = wp.nominal_radius + f;
         let ya = wp.axle_y(s);
         let (eu, ev) = (rp.e_u(), rp.e_v());
         let yawed = wp.rot[(0, 1)] != 0.0 || wp.rot[(1, 0)] != 0.0;
-        let mut theta = 0.0_f64;
+        let mut theta = if yawed { theta0 } else { 0.0 };
         let mut out = None;
+        let mut converged = !yawed;
         for _ in 0..12 {
             let (st, ct) = theta.sin_cos();
             let p = wp.centre + wp.rot * Vector3::new(r * st, ya, -r * ct);
@@ -589,6 +599,8 @@ impl Scan<'_> {
                 theta,
                 u,
                 point: p,
+                rail_z: z,
+                rail_slope: z1,
             });
             if !yawed {
                 break;
@@ -603,10 +615,11 @@ impl Scan<'_> {
             let step = (g1 / g2).clamp(-0.2, 0.2);
             theta -= step;
             if step.abs() < 1e-13 {
+                converged = true;
                 break;
             }
         }
-        out
+        out.map(|o| (o, converged))
     }
 
     fn slice_gap(&self, wp: &WheelPlacement, rp: &RailPlacement, s: f64) -> f64 {
@@ -768,18 +781,25 @@ pub fn gap_slices(
         samples: &[],
         potential_gap: 0.0,
     };
+    // Newton starts from the previous slice's angle (the slices are neighbours on the profile);
+    // from θ = 0 where that did not converge.
+    let mut theta = 0.0;
     samples
         .iter()
         .map(|&s| {
-            let sl = scan.slice(wp, rp, s)?;
-            let [z, _, _] = rail.eval(sl.u)?;
+            let sl = match scan.slice_from(wp, rp, s, theta) {
+                Some((sl, true)) => sl,
+                _ => scan.slice(wp, rp, s)?,
+            };
+            theta = sl.theta;
+            let (z, z1) = (sl.rail_z, sl.rail_slope);
             Some(GapSlice {
                 s,
                 gap: sl.gap,
                 theta: sl.theta,
                 u_rail: sl.u,
                 rail_point: rp.point(sl.point.x, sl.u, z),
-                normal: rp.normal(rail, sl.u)?,
+                normal: (rp.e_v() - rp.e_u() * z1).normalize(),
             })
         })
         .collect()

@@ -122,11 +122,23 @@ pub fn regions(
     scan(wheel, wp, rail, rp, None).unwrap_or_else(|| unreachable_window())
 }
 
-/// The regions from the scan slices of `mask` only (indices of [`coarse_slices`]): the same
-/// slices, refinement and regions as [`regions`] provided no slice outside the mask comes
-/// within [`REFINE_GAP`] of the rail. None (scan the whole profile instead) where an edge slice
-/// of a run of the mask is missing or has a gap below `edge_gap`, or where no masked slice is
-/// above the rail (the geometry tables' windows, [`crate::geometry_table`]).
+/// Smallest refinement threshold of [`regions_windowed`], m: far above the largest dip of the
+/// gap of these profiles inside a coarse cell (|g''| h² / 8 ≈ 3 µm for h = 0.5 mm and the
+/// 13 mm gauge corner).
+pub const REFINE_FLOOR: f64 = 10e-6;
+
+/// The regions from the scan slices of `mask` only (indices of [`coarse_slices`]), refining
+/// only the cells with an end below T = max([`REFINE_FLOOR`], `ridge_share` (d + 10 µm) + 5 µm),
+/// d = −(smallest coarse gap), instead of [`REFINE_GAP`]. With `ridge_share` the share of the
+/// deeper region's depth below which the caller blends two regions (the FASTSIM model's
+/// `MERGE_RIDGE`), that gives the regions of [`regions`] and every ridge that matters: a ridge
+/// below T is sampled as by [`regions`] (every coarse slice between the two regions lies below
+/// it, so every cell between is refined in both), a ridge above T counts as infinite where
+/// [`regions`] gives it its finite value, and both lie above the blending threshold.
+/// Provided no slice outside the mask comes within T of the rail. None (scan the whole profile
+/// instead) where an edge slice of a run of the mask is missing or has a gap below `edge_gap`,
+/// or where no masked slice is above the rail (the geometry tables' windows,
+/// [`crate::geometry_table`]).
 pub fn regions_windowed(
     wheel: &Profile,
     wp: &WheelPlacement,
@@ -134,8 +146,9 @@ pub fn regions_windowed(
     rp: &RailPlacement,
     mask: &[bool],
     edge_gap: f64,
+    ridge_share: f64,
 ) -> Option<Result<Regions, GeometryError>> {
-    scan(wheel, wp, rail, rp, Some((mask, edge_gap.max(REFINE_GAP))))
+    scan(wheel, wp, rail, rp, Some((mask, edge_gap, ridge_share)))
 }
 
 /// Never reached: a scan without a window always answers.
@@ -150,7 +163,7 @@ fn scan(
     wp: &WheelPlacement,
     rail: &Profile,
     rp: &RailPlacement,
-    window: Option<(&[bool], f64)>,
+    window: Option<(&[bool], f64, f64)>,
 ) -> Option<Result<Regions, GeometryError>> {
     let (a, b) = wheel.domain();
     let n = (((b - a) / COARSE_STEP).ceil() as usize).max(2);
@@ -161,7 +174,7 @@ fn scan(
             let coarse_s: Vec<f64> = (0..=n).map(|i| s_of(i * FINE_DIVISIONS)).collect();
             gap_slices(wheel, wp, rail, rp, &coarse_s)
         }
-        Some((mask, edge_gap)) => {
+        Some((mask, edge_gap, _)) => {
             if mask.len() != n + 1 {
                 return None;
             }
@@ -193,10 +206,20 @@ fn scan(
             why: "no part of the wheel is above the rail".into(),
         }));
     }
+    let refine_gap = match window {
+        None => REFINE_GAP,
+        Some((_, edge_gap, share)) => {
+            let t = REFINE_FLOOR.max(share * (-smallest + 10e-6) + 5e-6);
+            if t > edge_gap {
+                return None;
+            }
+            t
+        }
+    };
     // Fine slices of the refined cells (fixed positions on the wheel profile).
     let mut fine: Vec<(usize, Option<GapSlice>)> = Vec::new();
     for i in 0..n {
-        if gap(&coarse[i]).min(gap(&coarse[i + 1])) >= REFINE_GAP {
+        if gap(&coarse[i]).min(gap(&coarse[i + 1])) >= refine_gap {
             continue;
         }
         let j0 = i * FINE_DIVISIONS;

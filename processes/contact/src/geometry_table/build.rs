@@ -5,8 +5,9 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use super::relative_pose;
 use super::{ROLL_RANGE, ROLL_STEP, U_RANGE, U_STEP, WINDOW_HEIGHT};
-use crate::geometry::{RailPlacement, Side, WheelPlacement, WheelsetGeometry, gap_slices};
+use crate::geometry::{RailPlacement, Side, WheelPlacement, WheelsetGeometry, WheelsetPose, gap_slices};
 use crate::profile::Profile;
 use crate::regions::coarse_slices;
 
@@ -81,13 +82,18 @@ fn runs(gaps: &[f64], height: f64) -> Vec<(u16, u16)> {
 impl SideTable {
     fn build(geo: &WheelsetGeometry, wheel: &Profile, rail: &Profile, side: Side, samples: &[f64]) -> SideTable {
         let rp = *geo.rail_placement(side);
+        // The grid is centred on the relative pose of the centred wheelset (the rail's
+        // inclination makes its relative roll −atan(cant)).
+        let centred = geo.wheel_placement(&WheelsetPose::default(), side);
+        let nominal = relative_pose(&centred, &rp);
+        let (u0, roll0) = (nominal.u - U_RANGE, nominal.roll - ROLL_RANGE);
         let n_u = (2.0 * U_RANGE / U_STEP).round() as usize + 1;
         let n_roll = (2.0 * ROLL_RANGE / ROLL_STEP).round() as usize + 1;
         let mut windows = Vec::with_capacity(n_u * n_roll);
         for i in 0..n_u {
-            let u = -U_RANGE + i as f64 * U_STEP;
+            let u = u0 + i as f64 * U_STEP;
             for j in 0..n_roll {
-                let roll = -ROLL_RANGE + j as f64 * ROLL_STEP;
+                let roll = roll0 + j as f64 * ROLL_STEP;
                 let wp = placement_at(geo, side, &rp, u, roll);
                 let gaps: Vec<f64> = gap_slices(wheel, &wp, rail, &rp, samples)
                     .iter()
@@ -97,10 +103,10 @@ impl SideTable {
             }
         }
         SideTable {
-            u0: -U_RANGE,
+            u0,
             du: U_STEP,
             n_u,
-            roll0: -ROLL_RANGE,
+            roll0,
             droll: ROLL_STEP,
             n_roll,
             windows,

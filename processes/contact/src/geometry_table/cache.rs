@@ -15,7 +15,7 @@ use crate::geometry::WheelsetGeometry;
 use crate::profile::Profile;
 
 /// Bump when the table's content or layout changes.
-const FORMAT: u64 = 1;
+const FORMAT: u64 = 2;
 
 fn fnv(h: &mut u64, bytes: &[u8]) {
     for b in bytes {

@@ -10,6 +10,7 @@ use super::{EDGE_GAP, GeometryTable, MAX_YAW, PROFILE_STEP, PROFILE_TOLERANCE, S
 use crate::geometry::{GeometryError, RailPlacement, Side, WheelPlacement, WheelsetGeometry};
 use crate::profile::Profile;
 use crate::regions::{Regions, regions, regions_windowed};
+use crate::wheel_rail::MERGE_RIDGE;
 
 /// The pose of a wheel section relative to its rail that the table is indexed by.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -102,7 +103,7 @@ impl TableGeometry {
         };
         let pose = relative_pose(wp, rp);
         if let Some(mask) = side.window(&pose, self.table.slices)
-            && let Some(found) = regions_windowed(&self.wheel, wp, &self.rail, rp, &mask, EDGE_GAP)
+            && let Some(found) = regions_windowed(&self.wheel, wp, &self.rail, rp, &mask, EDGE_GAP, MERGE_RIDGE)
         {
             return (found, true);
         }

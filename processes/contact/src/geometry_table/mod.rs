@@ -62,9 +62,9 @@ pub const ROLL_RANGE: f64 = 30e-3;
 /// Largest |yaw| of the wheel relative to the rail served from the table, rad.
 pub const MAX_YAW: f64 = 20e-3;
 /// A window holds the slices whose rigid gap is within this of the smallest, m.
-pub const WINDOW_HEIGHT: f64 = 2.0e-3;
+pub const WINDOW_HEIGHT: f64 = 1.0e-3;
 /// A window whose edge slice has a gap below this at run time falls back to the on-line scan, m.
-pub const EDGE_GAP: f64 = 0.5e-3;
+pub const EDGE_GAP: f64 = 0.3e-3;
 /// Node spacing of the tabulated profiles, m.
 pub const PROFILE_STEP: f64 = 0.02e-3;
 /// Largest interpolation error of a tabulated profile cell, m (else the cell stays exact).
