@@ -4,4 +4,4 @@
 //! One convention for the launcher and the processes (the contact's geometry tables):
 //! [`railcosim_shared::cache`].
 
-pub use railcosim_shared::cache::{CACHE_ENV, cache_dir};
+pub use railcosim_shared::cache::cache_dir;
