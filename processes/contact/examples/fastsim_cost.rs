@@ -115,8 +115,15 @@ fn main() {
             let p = railcosim_contact::geometry_table::relative_pose(&wp, &rp);
             if let Some(m) = table.table.sides[0].window(&p, table.table.slices) {
                 sizes.push(m.iter().filter(|&&b| b).count() as f64);
-                let r =
-                    railcosim_contact::regions::regions_windowed(&table.wheel, &wp, &table.rail, &rp, &m, 0.3e-3, 0.5);
+                let r = railcosim_contact::regions::regions_windowed(
+                    &table.wheel,
+                    &wp,
+                    &table.rail,
+                    &rp,
+                    &m,
+                    railcosim_contact::geometry_table::EDGE_GAP,
+                    railcosim_contact::wheel_rail::MERGE_RIDGE,
+                );
                 if r.is_none() {
                     let runs: Vec<usize> = (0..m.len())
                         .filter(|&i| m[i] && (i == 0 || !m[i - 1] || i + 1 == m.len() || !m[i + 1]))
