@@ -613,11 +613,13 @@ impl Scan<'_> {
                 break;
             }
             let step = (g1 / g2).clamp(-0.2, 0.2);
-            theta -= step;
-            if step.abs() < 1e-13 {
+            // The gap at θ is off its minimum by g2 step² / 2: below 1e-18 m once the step
+            // is below 1e-9 rad (g2 ≈ r).
+            if step.abs() < 1e-9 {
                 converged = true;
                 break;
             }
+            theta -= step;
         }
         out.map(|o| (o, converged))
     }
