@@ -36,8 +36,8 @@
 //! beyond the grid, |ψ| > [`MAX_YAW`]) or a missing slice falls back to the on-line scan. So the
 //! regions are those of the on-line geometry on the tabulated profiles; the remaining
 //! difference is the profiles' interpolation error (measured in the tests of
-//! `tests/geometry_table.rs` and in docs/geometry-tables.md: forces within 1e-4 relative along
-//! a hunting cycle).
+//! `tests/geometry_table.rs` and in docs/geometry-tables.md: FASTSIM forces within 2e-7
+//! relative along a hunting cycle).
 //!
 //! Everything downstream of the regions (the ellipse's curvatures from the exact normal gap,
 //! Hertz, FASTSIM) is unchanged and runs on the tabulated profiles.
