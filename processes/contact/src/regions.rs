@@ -119,7 +119,7 @@ pub fn regions(
     rail: &Profile,
     rp: &RailPlacement,
 ) -> Result<Regions, GeometryError> {
-    scan(wheel, wp, rail, rp, None).unwrap_or_else(|| unreachable_window())
+    scan(wheel, wp, rail, rp, None).unwrap_or_else(unreachable_window)
 }
 
 /// Smallest refinement threshold of [`regions_windowed`], m: far above the largest dip of the
