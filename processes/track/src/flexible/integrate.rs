@@ -20,8 +20,10 @@
 //! rail r's head at x enters every mode as ψ̄ · R_rᵀ F e^{−iκx}/√l_R; the head's displacement and
 //! velocity under the wheel are the modal sums at x.
 
+use std::ops::Deref;
+
 use super::error::FlexibleError;
-use super::ring::{RingTrack, rot};
+use super::ring::RingTrack;
 use faer::linalg::solvers::Solve;
 use faer::{Mat, c64};
 
@@ -36,26 +38,42 @@ pub struct WheelLoad {
     pub force: [f64; 2],
 }
 
+/// A generalised load on a rail head: force (x, y, z) at the crown and moment (about x, y, z)
+/// on the head, track frame (N, N m); the work-conjugate of [`TimeTrack::pose`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeadLoad {
+    pub rail: usize,
+    pub x: f64,
+    pub load: [f64; 6],
+}
+
 struct TBlock {
     n: usize,
     /// Rail waves of the block (indices into the track's waves), both rails in this order.
     waves: Vec<usize>,
     weight: f64,
+    /// Per rail, the head pose shapes of the block's waves ([`super::ring`]), and the waves'
+    /// indices c + C into a phase table.
+    pose: [Vec<[c64; 6]>; 2],
+    cidx: Vec<usize>,
     /// S⁻¹ and C, row-major n × n.
     sinv: Vec<c64>,
     c: Vec<c64>,
     z: Vec<c64>,
     zd: Vec<c64>,
     zdd: Vec<c64>,
+    /// The free part S⁻¹ r₀ of the step in progress ([`TimeTrack::begin_step`]).
+    y: Vec<c64>,
     f_next: Vec<c64>,
-    /// M and K (for the energy and the initial acceleration).
+    /// M and K (for the energy, the statics and the initial acceleration).
     m: Vec<f64>,
     k: Mat<c64>,
 }
 
-/// The ring track in time.
-pub struct TimeTrack<'a> {
-    track: &'a RingTrack,
+/// The ring track in time. `R` holds the track: a reference for a short-lived integration, an
+/// `Arc` for a model that owns it.
+pub struct TimeTrack<R: Deref<Target = RingTrack>> {
+    track: R,
     pub h: f64,
     pub t: f64,
     blocks: Vec<TBlock>,
@@ -65,9 +83,9 @@ pub struct TimeTrack<'a> {
     tables: Vec<Vec<c64>>,
 }
 
-impl<'a> TimeTrack<'a> {
+impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
     /// `damped = false`: no damping at all (for the energy test). h: the step (s), 1e-6 to 1e-2.
-    pub fn new(track: &'a RingTrack, h: f64, damped: bool) -> Result<TimeTrack<'a>, FlexibleError> {
+    pub fn new(track: R, h: f64, damped: bool) -> Result<TimeTrack<R>, FlexibleError> {
         if !(1e-6..=1e-2).contains(&h) {
             return Err(FlexibleError::OutOfRange {
                 field: "time step",
@@ -83,6 +101,12 @@ impl<'a> TimeTrack<'a> {
         } else {
             (0.0, 0.0, 0.0)
         };
+        let cmax = track
+            .waves
+            .iter()
+            .map(|w| w.c.unsigned_abs() as usize)
+            .max()
+            .unwrap_or(0);
         let mut blocks = vec![];
         for b in 0..=ns / 2 {
             let blk = &track.blocks[b];
@@ -119,15 +143,24 @@ impl<'a> TimeTrack<'a> {
             let sinv = s_eff.partial_piv_lu().solve(Mat::<c64>::identity(n, n));
             let weight = if b == 0 || 2 * b == ns { 1.0 } else { 2.0 };
             let zero = vec![c64::new(0.0, 0.0); n];
+            let pose = [0, 1].map(|r| blk.waves.iter().map(|&wi| track.waves[wi].pose[r]).collect());
+            let cidx = blk
+                .waves
+                .iter()
+                .map(|&wi| (track.waves[wi].c + cmax as i64) as usize)
+                .collect();
             blocks.push(TBlock {
                 n,
                 waves: blk.waves.clone(),
                 weight,
+                pose,
+                cidx,
                 sinv: (0..n * n).map(|ij| sinv[(ij / n, ij % n)]).collect(),
                 c: (0..n * n).map(|ij| c[(ij / n, ij % n)]).collect(),
                 z: zero.clone(),
                 zd: zero.clone(),
                 zdd: zero.clone(),
+                y: zero.clone(),
                 f_next: zero,
                 m,
                 k,
@@ -139,23 +172,24 @@ impl<'a> TimeTrack<'a> {
             t: 0.0,
             blocks,
             scratch: vec![],
-            cmax: track
-                .waves
-                .iter()
-                .map(|w| w.c.unsigned_abs() as usize)
-                .max()
-                .unwrap_or(0),
+            cmax,
             tables: vec![],
         })
     }
 
+    /// The track being integrated.
+    pub fn track(&self) -> &RingTrack {
+        &self.track
+    }
+
     /// e^{iκ_c x} / √l_R for c = −C … C (index c + C), by powers of e^{i 2π x / l_R}
-    /// (re-anchored every 32 powers against round-off growth).
-    fn phases(&self, x: f64, out: &mut Vec<c64>) {
+    /// (re-anchored every 32 powers against round-off growth); x is wrapped onto the ring.
+    pub fn phases(&self, x: f64, out: &mut Vec<c64>) {
         let cmax = self.cmax;
         out.clear();
         out.resize(2 * cmax + 1, c64::new(0.0, 0.0));
         let l = self.track.ring_length;
+        let x = x.rem_euclid(l);
         let sl = 1.0 / l.sqrt();
         let e1 = c64::from_polar(1.0, 2.0 * std::f64::consts::PI * x / l);
         let mut p = c64::new(sl, 0.0);
@@ -171,45 +205,142 @@ impl<'a> TimeTrack<'a> {
         }
     }
 
+    /// Adds the generalised load `load` on rail r's head (phase table `tab` of its position) to
+    /// `f` of every block (`f_next` when `into_next`, else straight into the accelerations as
+    /// M⁻¹ f: the correction of a step's start for a changed load).
+    fn add_load(&mut self, rail: usize, tab: &[c64], load: &[f64; 6], into_next: bool) {
+        for blk in &mut self.blocks {
+            let nb = blk.waves.len();
+            for (i, (sh, &ci)) in blk.pose[rail].iter().zip(&blk.cidx).enumerate() {
+                let ph = tab[ci];
+                let mut acc = c64::new(0.0, 0.0);
+                for k in 0..6 {
+                    if load[k] != 0.0 {
+                        acc += (sh[k] * ph).conj() * load[k];
+                    }
+                }
+                let row = rail * nb + i;
+                if into_next {
+                    blk.f_next[row] += acc;
+                } else {
+                    blk.zdd[row] += acc / blk.m[row];
+                }
+            }
+        }
+    }
+
+    /// Pose of rail r's head (the work-conjugate of [`HeadLoad`]) for a phase table, from the
+    /// block vectors chosen by `of` (z, ż, or a combination).
+    fn pose_of(&self, rail: usize, tab: &[c64], of: impl Fn(&TBlock, usize) -> c64) -> [f64; 6] {
+        let mut out = [0.0; 6];
+        for blk in &self.blocks {
+            let nb = blk.waves.len();
+            let mut acc = [c64::new(0.0, 0.0); 6];
+            for (i, (sh, &ci)) in blk.pose[rail].iter().zip(&blk.cidx).enumerate() {
+                let q = of(blk, rail * nb + i) * tab[ci];
+                for k in 0..6 {
+                    acc[k] += sh[k] * q;
+                }
+            }
+            for k in 0..6 {
+                out[k] += blk.weight * acc[k].re;
+            }
+        }
+        out
+    }
+
+    /// Pose of rail r's head at x (track frame: the crown's displacement (x, y, z), m, and
+    /// the head's rotation about x, y, z, rad) and its rate.
+    pub fn pose(&self, rail: usize, x: f64) -> ([f64; 6], [f64; 6]) {
+        let mut tab = vec![];
+        self.phases(x, &mut tab);
+        (
+            self.pose_of(rail, &tab, |b, i| b.z[i]),
+            self.pose_of(rail, &tab, |b, i| b.zd[i]),
+        )
+    }
+
     /// Advances by h with the wheel loads at t + h (those of t were given at the last step).
     pub fn step(&mut self, loads: &[WheelLoad]) {
-        let tr = self.track;
+        let head: Vec<HeadLoad> = loads
+            .iter()
+            .map(|w| HeadLoad {
+                rail: w.rail,
+                x: w.x,
+                load: [0.0, w.force[0], w.force[1], 0.0, 0.0, 0.0],
+            })
+            .collect();
+        self.begin_step();
+        self.end_step(&head);
+    }
+
+    /// The free part of a step: y = S⁻¹ r₀ with r₀ = M (a₀ z + a₁ ż + z̈) + C (a₂ z + ż), the
+    /// response to the state alone ([`TimeTrack::end_step`] adds the loads at t + h).
+    pub fn begin_step(&mut self) {
         let h = self.h;
-        let cmax = self.cmax as i64;
+        let (a0, a1, a2) = (4.0 / (h * h), 4.0 / h, 2.0 / h);
+        let mut r = std::mem::take(&mut self.scratch);
+        for blk in &mut self.blocks {
+            let n = blk.n;
+            r.clear();
+            r.extend((0..n).map(|i| blk.z[i] * a2 + blk.zd[i]));
+            // f_next is scratch here: r₀.
+            for i in 0..n {
+                let row = &blk.c[i * n..(i + 1) * n];
+                let mut acc = (blk.z[i] * a0 + blk.zd[i] * a1 + blk.zdd[i]) * blk.m[i];
+                for (a, y) in row.iter().zip(&r) {
+                    acc += a * y;
+                }
+                blk.f_next[i] = acc;
+            }
+            for i in 0..n {
+                let row = &blk.sinv[i * n..(i + 1) * n];
+                let mut acc = c64::new(0.0, 0.0);
+                for (a, y) in row.iter().zip(&blk.f_next) {
+                    acc += a * y;
+                }
+                blk.y[i] = acc;
+            }
+        }
+        self.scratch = r;
+    }
+
+    /// The free response's pose of rail r's head at the phase table's position, and
+    /// H ᵀ (a₂ z + ż) there (with which the head's velocity at t + h follows from its pose:
+    /// v = a₂ p − H ᵀ (a₂ z + ż)).
+    pub fn free_pose(&self, rail: usize, tab: &[c64]) -> ([f64; 6], [f64; 6]) {
+        let a2 = 2.0 / self.h;
+        (
+            self.pose_of(rail, tab, |b, i| b.y[i]),
+            self.pose_of(rail, tab, |b, i| b.z[i] * a2 + b.zd[i]),
+        )
+    }
+
+    /// Ends the step begun by [`TimeTrack::begin_step`] with the loads at t + h:
+    /// z_{n+1} = y + S⁻¹ f_{n+1}, then ż, z̈ by Newmark.
+    pub fn end_step(&mut self, loads: &[HeadLoad]) {
         let mut tables = std::mem::take(&mut self.tables);
         tables.resize_with(loads.len(), Vec::new);
         for (w, tab) in loads.iter().zip(tables.iter_mut()) {
             self.phases(w.x, tab);
         }
         for blk in &mut self.blocks {
-            let nb = blk.waves.len();
             blk.f_next.iter_mut().for_each(|v| *v = c64::new(0.0, 0.0));
-            for (w, tab) in loads.iter().zip(&tables) {
-                let fl = rot(-tr.theta(w.rail), w.force);
-                for (i, &wi) in blk.waves.iter().enumerate() {
-                    let wv = &tr.waves[wi];
-                    let ph = tab[(wv.c + cmax) as usize].conj();
-                    blk.f_next[w.rail * nb + i] += (wv.head[1].conj() * fl[0] + wv.head[2].conj() * fl[1]) * ph;
-                }
-            }
+        }
+        for (w, tab) in loads.iter().zip(&tables) {
+            self.add_load(w.rail, tab, &w.load, true);
+        }
+        self.tables = tables;
+        let h = self.h;
+        let (a0, a1) = (4.0 / (h * h), 4.0 / h);
+        for blk in &mut self.blocks {
             let n = blk.n;
-            let (a0, a1, a2) = (4.0 / (h * h), 4.0 / h, 2.0 / h);
-            // r = f + M (a0 z + a1 ż + z̈) + C (a2 z + ż)
-            self.scratch.clear();
-            self.scratch.extend((0..n).map(|i| blk.z[i] * a2 + blk.zd[i]));
-            let mut r = vec![c64::new(0.0, 0.0); n];
-            for (i, ri) in r.iter_mut().enumerate() {
-                let row = &blk.c[i * n..(i + 1) * n];
-                let mut acc = blk.f_next[i] + (blk.z[i] * a0 + blk.zd[i] * a1 + blk.zdd[i]) * blk.m[i];
-                for (a, y) in row.iter().zip(&self.scratch) {
-                    acc += a * y;
-                }
-                *ri = acc;
-            }
+            let nr = 2 * blk.waves.len();
             for i in 0..n {
-                let row = &blk.sinv[i * n..(i + 1) * n];
-                let mut acc = c64::new(0.0, 0.0);
-                for (a, y) in row.iter().zip(&r) {
+                // f_next lives on the rail rows only.
+                let row = &blk.sinv[i * n..i * n + nr];
+                let mut acc = blk.y[i];
+                for (a, y) in row.iter().zip(&blk.f_next[..nr]) {
                     acc += a * y;
                 }
                 let zdd = (acc - blk.z[i]) * a0 - blk.zd[i] * a1 - blk.zdd[i];
@@ -218,14 +349,75 @@ impl<'a> TimeTrack<'a> {
                 blk.z[i] = acc;
             }
         }
-        self.tables = tables;
         self.t += self.h;
+    }
+
+    /// Changes the load at the start of the step about to begin: the accelerations z̈_n take
+    /// the difference `delta` between the load the contact reported and the one the last step
+    /// ended with (M z̈ = f − C ż − K z with M diagonal).
+    pub fn correct_start(&mut self, rail: usize, tab: &[c64], delta: &[f64; 6]) {
+        self.add_load(rail, tab, delta, false);
+    }
+
+    /// The step's compliance of rail r's head at x (6 × 6, track frame, row: pose, column:
+    /// load): how much the pose at t + h moves per unit load at t + h through S⁻¹,
+    /// G = Σ_b w_b Re(Pᵀ S_b⁻¹ P̄) over the head's pose shapes P at x.
+    pub fn step_compliance(&self, rail: usize, x: f64) -> [[f64; 6]; 6] {
+        let mut tab = vec![];
+        self.phases(x, &mut tab);
+        let mut g = [[0.0; 6]; 6];
+        for blk in &self.blocks {
+            let nb = blk.waves.len();
+            let n = blk.n;
+            let p: Vec<[c64; 6]> = blk.pose[rail]
+                .iter()
+                .zip(&blk.cidx)
+                .map(|(sh, &ci)| sh.map(|v| v * tab[ci]))
+                .collect();
+            for col in 0..6 {
+                // u = S⁻¹ P̄ e_col on the rail's rows.
+                let u: Vec<c64> = (0..nb)
+                    .map(|i| {
+                        let row = &blk.sinv[(rail * nb + i) * n..(rail * nb + i + 1) * n];
+                        (0..nb).map(|j| row[rail * nb + j] * p[j][col].conj()).sum()
+                    })
+                    .collect();
+                for (k, gk) in g.iter_mut().enumerate() {
+                    let v: c64 = (0..nb).map(|i| p[i][k] * u[i]).sum();
+                    gk[col] += blk.weight * v.re;
+                }
+            }
+        }
+        g
+    }
+
+    /// Puts the track at rest in its static deflection under `loads` (K z = f per block, ż = 0,
+    /// z̈ = 0: the loads are balanced).
+    pub fn rest_under(&mut self, loads: &[HeadLoad]) {
+        for blk in &mut self.blocks {
+            blk.f_next.iter_mut().for_each(|v| *v = c64::new(0.0, 0.0));
+        }
+        let mut tab = vec![];
+        for w in loads {
+            self.phases(w.x, &mut tab);
+            self.add_load(w.rail, &tab, &w.load, true);
+        }
+        for blk in &mut self.blocks {
+            let n = blk.n;
+            let f = Mat::<c64>::from_fn(n, 1, |i, _| blk.f_next[i]);
+            let z = blk.k.partial_piv_lu().solve(&f);
+            for i in 0..n {
+                blk.z[i] = z[(i, 0)];
+                blk.zd[i] = c64::new(0.0, 0.0);
+                blk.zdd[i] = c64::new(0.0, 0.0);
+            }
+        }
     }
 
     /// Roll (rad, about x; the section's rigid rotation, M-projected) and roll rate (rad/s) of
     /// rail r's section at x.
     pub fn roll(&self, rail: usize, x: f64) -> (f64, f64) {
-        let tr = self.track;
+        let tr = &*self.track;
         let mut tab = vec![];
         self.phases(x, &mut tab);
         let cmax = self.cmax as i64;
@@ -247,35 +439,8 @@ impl<'a> TimeTrack<'a> {
 
     /// Displacement and velocity (y, z; track frame) of rail r's head at x.
     pub fn head(&self, rail: usize, x: f64) -> ([f64; 2], [f64; 2]) {
-        let tr = self.track;
-        let mut tab = vec![];
-        self.phases(x, &mut tab);
-        let cmax = self.cmax as i64;
-        let mut u = [0.0; 2];
-        let mut v = [0.0; 2];
-        for blk in &self.blocks {
-            let nb = blk.waves.len();
-            let mut lu = [c64::new(0.0, 0.0); 2];
-            let mut lv = [c64::new(0.0, 0.0); 2];
-            for (i, &wi) in blk.waves.iter().enumerate() {
-                let wv = &tr.waves[wi];
-                let ph = tab[(wv.c + cmax) as usize];
-                let q = blk.z[rail * nb + i] * ph;
-                let qd = blk.zd[rail * nb + i] * ph;
-                for d in 0..2 {
-                    lu[d] += wv.head[d + 1] * q;
-                    lv[d] += wv.head[d + 1] * qd;
-                }
-            }
-            let (s, c) = tr.theta(rail).sin_cos();
-            let ur = [lu[0] * c - lu[1] * s, lu[0] * s + lu[1] * c];
-            let vr = [lv[0] * c - lv[1] * s, lv[0] * s + lv[1] * c];
-            for d in 0..2 {
-                u[d] += blk.weight * ur[d].re;
-                v[d] += blk.weight * vr[d].re;
-            }
-        }
-        (u, v)
+        let (p, v) = self.pose(rail, x);
+        ([p[1], p[2]], [v[1], v[2]])
     }
 
     /// Mechanical energy ½ żᴴ M ż + ½ zᴴ K z of the whole ring (J).

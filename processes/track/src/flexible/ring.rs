@@ -53,6 +53,10 @@ pub(super) struct Wave {
     foot: Vec<[c64; 3]>,
     /// The section's roll (rad per unit q) of the wave.
     pub(super) roll: f64,
+    /// Pose of the head under the wheel per unit q, per rail (track frame): the crown's
+    /// displacement (x, y, z) and the head's rotation (about x: the least-squares rotation of
+    /// the head's nodes, distortion included; about y and z: the slopes −∂u_z/∂x, ∂u_y/∂x).
+    pub(super) pose: [[c64; 6]; 2],
 }
 
 pub(super) struct Block {
@@ -161,6 +165,29 @@ impl RingTrack {
         let wsum: f64 = foot.iter().map(|&i| weight[i]).sum();
         let foot_w: Vec<f64> = foot.iter().map(|&i| weight[i] / wsum).collect();
         let foot_y: Vec<f64> = foot.iter().map(|&i| nodes[i][0]).collect();
+        // The head: nodes down to the foot of its flank (EN 13674-1: 37.5 mm below the crown).
+        let head_nodes: Vec<usize> = (0..nodes.len())
+            .filter(|&i| nodes[i][1] >= h - crate::rail_section::geometry::HEAD_FLANK_DEPTH - 1e-9)
+            .collect();
+        let nh = head_nodes.len().max(1) as f64;
+        let (hy, hz) = head_nodes
+            .iter()
+            .fold((0.0, 0.0), |a, &i| (a.0 + nodes[i][0] / nh, a.1 + nodes[i][1] / nh));
+        let head_r2: f64 = head_nodes
+            .iter()
+            .map(|&i| (nodes[i][0] - hy).powi(2) + (nodes[i][1] - hz).powi(2))
+            .sum();
+        let head_roll = |shape: &[f64]| -> f64 {
+            head_nodes
+                .iter()
+                .map(|&i| {
+                    let (dy, dz) = (nodes[i][0] - hy, nodes[i][1] - hz);
+                    dy * shape[3 * i + 2] - dz * shape[3 * i + 1]
+                })
+                .sum::<f64>()
+                / head_r2
+        };
+        let cant_angle = params.cant.atan();
         let rollm = &model.rigid_m[3];
         let rolln = model.rigid_norm[3];
         let psi = |shape: &[f64], a: usize, c: i64| -> [c64; 3] {
@@ -177,15 +204,26 @@ impl RingTrack {
             for md in &wm.modes {
                 let roll: f64 = rollm.iter().zip(&md.shape).map(|(a, b)| a * b).sum::<f64>() / rolln;
                 let signs: &[i64] = if md.phases == Phases::Both { &[1, -1] } else { &[0] };
+                let hroll = head_roll(&md.shape);
                 for &sg in signs {
                     let c = sg * wm.c as i64;
+                    let kappa = c as f64 * 2.0 * std::f64::consts::PI / lr;
+                    let crown = psi(&md.shape, head, c);
+                    let pose = [cant_angle, -cant_angle].map(|th| {
+                        let (s, co) = f64::sin_cos(th);
+                        let uy = crown[1] * co - crown[2] * s;
+                        let uz = crown[1] * s + crown[2] * co;
+                        let ik = c64::new(0.0, kappa);
+                        [crown[0], uy, uz, c64::new(hroll, 0.0), -(ik * uz), ik * uy]
+                    });
                     waves.push(Wave {
                         c,
-                        kappa: c as f64 * 2.0 * std::f64::consts::PI / lr,
+                        kappa,
                         omega: md.omega,
-                        head: psi(&md.shape, head, c),
+                        head: crown,
                         foot: foot.iter().map(|&a| psi(&md.shape, a, c)).collect(),
                         roll,
+                        pose,
                     });
                 }
             }
