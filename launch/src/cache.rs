@@ -1,17 +1,5 @@
-//! Where computed modes are cached (the flexible wheelset's and the flexible track's, bincode
-//! files keyed by a hash of their inputs): `$RAILCOSIM_CACHE_DIR`, else
-//! `$XDG_CACHE_HOME/railcosim`, else `~/.cache/railcosim`, else a folder in the temp directory.
+//! Where computed modes are cached: the one rule of the shared crate
+//! ([`railcosim_shared::cache`]), so that the launcher's commands and the processes of a run
+//! (the track process computing the flexible track's rail modes) share one cache.
 
-use std::path::PathBuf;
-
-/// The environment variable that moves the cache.
-pub const CACHE_ENV: &str = "RAILCOSIM_CACHE_DIR";
-
-/// The cache directory for computed modes.
-pub fn cache_dir() -> PathBuf {
-    let env = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty()).map(PathBuf::from);
-    env(CACHE_ENV)
-        .or_else(|| env("XDG_CACHE_HOME").map(|d| d.join("railcosim")))
-        .or_else(|| env("HOME").map(|d| d.join(".cache").join("railcosim")))
-        .unwrap_or_else(|| std::env::temp_dir().join("railcosim-cache"))
-}
+pub use railcosim_shared::cache::{CACHE_ENV, cache_dir};

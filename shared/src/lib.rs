@@ -6,11 +6,13 @@
 //! - [`participant`]: the participant SDK (ports, handshake, step loop, waiting strategy);
 //! - [`settle`]: the settle phase (static equilibrium before the run over the protocol);
 //! - [`scenario`]: scenario documents with typed, range-checked keys;
+//! - [`cache`]: where computed modes are cached (`$RAILCOSIM_CACHE_DIR`);
 //! - [`coupling`]: shared linear algebra of the explicit coupling;
 //! - [`layout`]: the vehicle's speed and wheelset positions, read once for vehicle and track;
 //! - [`latency`]: HDR latency histograms per hop;
 //! - [`output`]: the time-history table each process writes.
 
+pub mod cache;
 pub mod coupling;
 pub mod error;
 pub mod frames;

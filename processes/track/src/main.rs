@@ -22,7 +22,7 @@ fn main() -> anyhow::Result<()> {
             ctx.contacts
         );
     }
-    let mut model = TrackConfig::from_doc(&doc)?.build_for(&run, layout.speed, &layout.wheelset_x);
+    let mut model = TrackConfig::from_doc(&doc)?.build_for(&run, layout.speed, &layout.wheelset_x)?;
     run_track(ctx, &mut *model)?;
     Ok(())
 }

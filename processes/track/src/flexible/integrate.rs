@@ -324,13 +324,23 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
         for (w, tab) in loads.iter().zip(tables.iter_mut()) {
             self.phases(w.x, tab);
         }
+        let at: Vec<(usize, &[c64], [f64; 6])> = loads
+            .iter()
+            .zip(&tables)
+            .map(|(w, t)| (w.rail, t.as_slice(), w.load))
+            .collect();
+        self.end_step_at(&at);
+        self.tables = tables;
+    }
+
+    /// [`TimeTrack::end_step`] with the loads' phase tables given: (rail, table, load).
+    pub fn end_step_at(&mut self, loads: &[(usize, &[c64], [f64; 6])]) {
         for blk in &mut self.blocks {
             blk.f_next.iter_mut().for_each(|v| *v = c64::new(0.0, 0.0));
         }
-        for (w, tab) in loads.iter().zip(&tables) {
-            self.add_load(w.rail, tab, &w.load, true);
+        for (rail, tab, load) in loads {
+            self.add_load(*rail, tab, load, true);
         }
-        self.tables = tables;
         let h = self.h;
         let (a0, a1) = (4.0 / (h * h), 4.0 / h);
         for blk in &mut self.blocks {
@@ -350,6 +360,11 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
             }
         }
         self.t += self.h;
+    }
+
+    /// Pose of rail r's head (as [`TimeTrack::pose`]) at the phase table's position.
+    pub fn pose_at(&self, rail: usize, tab: &[c64]) -> [f64; 6] {
+        self.pose_of(rail, tab, |b, i| b.z[i])
     }
 
     /// Changes the load at the start of the step about to begin: the accelerations z̈_n take

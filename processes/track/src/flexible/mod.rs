@@ -4,18 +4,18 @@
 //! - [`params`]: the track data and their defaults;
 //! - [`ring`]: the track on the ring, its Bloch blocks, receptances and statics;
 //! - [`integrate`]: its time integration with moving wheel loads;
+//! - [`model`]: the track model of a run (rail states under the wheels, contact forces, tare);
 //! - [`error`]: the errors.
-//!
-//! Not yet a [`railcosim_shared::TrackModel`]: `track.model = "flexible"` stays refused until the
-//! time integration and the coupling exist.
 
 pub mod error;
 pub mod integrate;
+pub mod model;
 pub mod params;
 pub mod ring;
 
 pub use error::FlexibleError;
-pub use integrate::{TimeTrack, WheelLoad};
+pub use integrate::{HeadLoad, TimeTrack, WheelLoad};
+pub use model::{FlexibleConfig, FlexibleTrack};
 pub use params::TrackParams;
 pub use ring::{At, Loading, RingTrack, StaticResponse};
 
