@@ -42,8 +42,8 @@ pub struct Checked {
     pub run: RunConfig,
     pub vehicle: VehicleConfig,
     /// Checked here so that a bad `[track]` or `[contact]` is refused before any process
-    /// starts; the processes read their own sections again.
-    #[allow(dead_code)]
+    /// starts; the processes read their own sections again (the launcher builds a flexible
+    /// track once before the run, to fill the modes cache).
     pub track: TrackConfig,
     #[allow(dead_code)]
     pub contact: ContactConfig,

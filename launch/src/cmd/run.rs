@@ -240,6 +240,26 @@ pub fn execute(
         };
         programs.insert(role, program);
     }
+    // The flexible track's rail modes take tens of seconds to compute the first time: computed
+    // here (and cached), the track process reads them from the cache well within
+    // run.ready_timeout; building the track here also refuses a ring too short for the vehicle.
+    if !replace.contains_key(&Role::Track)
+        && let railcosim_track::config::TrackConfig::Flexible(cfg) = &checked.track
+    {
+        if !quiet {
+            eprintln!(
+                "flexible track: rail modes of {} sleepers to {:.0} Hz (cached in {})",
+                cfg.track.sleepers,
+                cfg.max_freq,
+                crate::cache::cache_dir().display()
+            );
+        }
+        let layout = railcosim_shared::VehicleLayout::from_doc(&checked.doc)?;
+        checked
+            .track
+            .build_for(&checked.run, layout.speed, &layout.wheelset_x)
+            .context("building the flexible track")?;
+    }
     std::fs::create_dir_all(run_dir).with_context(|| format!("creating run folder {}", run_dir.display()))?;
     let scenario_path = run_dir.join("scenario.toml");
     std::fs::write(&scenario_path, checked.doc.to_toml())

@@ -1,12 +1,13 @@
-//! `railcosim bench track`: one macro step of the flexible track with 8 moving wheels.
+//! `railcosim bench track`: one macro step of the flexible track with 8 moving wheels, as the
+//! track process takes it (`TrackModel::rail_states` + `advance` of the flexible track model).
 
 use std::time::Instant;
 
 use anyhow::bail;
 use clap::Args;
+use railcosim_shared::{ContactResult, MAX_PATCHES, Patch, RailState, RunConfig, ScenarioDoc};
+use railcosim_track::config::TrackConfig;
 use serde_json::json;
-
-use crate::cmd::track::*;
 
 /// `railcosim bench track [--sleepers N] [--steps N] [--json]`
 #[derive(Debug, Args)]
@@ -25,9 +26,10 @@ pub struct BenchTrackArgs {
     pub json: bool,
 }
 
-/// Times one macro step of the flexible track with the coach's 8 wheels moving at 200 km/h
-/// (wheelsets at 0, 2.5, 19.0, 21.5 m: bogie wheelbase 2.5 m, bogie centres 19 m apart): the
-/// rail heads' states under the 8 wheels, then the step with their forces (80 kN down each).
+/// Times one macro step of the flexible track under the coach's 8 wheels at 200 km/h (the
+/// coach's layout), as the track process takes it: the rail states under the wheels, then the
+/// step with contact results of 80 kN at the rail heads (one patch each, the Hertzian
+/// linearisation of the coupling).
 pub fn bench_track(a: &BenchTrackArgs) -> anyhow::Result<()> {
     if !(a.step > 0.0 && a.step <= 1e-2) {
         bail!("--step {} s is out of range (expected 0 < step <= 0.01 s)", a.step);
@@ -35,33 +37,49 @@ pub fn bench_track(a: &BenchTrackArgs) -> anyhow::Result<()> {
     if !(10..=1_000_000).contains(&a.steps) {
         bail!("--steps {} is out of range (expected 10 to 1e6)", a.steps);
     }
-    let (track, _) = ring_track(a.sleepers, 10.0)?;
+    let text = format!(
+        "[run]\nstep = {}\n[vehicle]\nmodel = \"coach\"\nspeed = {}\n[track]\nmodel = \"flexible\"\nsleepers = {}\n",
+        a.step,
+        200.0 / 3.6,
+        a.sleepers
+    );
+    let doc = ScenarioDoc::parse(&text, "bench track")?;
+    let cfg = TrackConfig::from_doc(&doc)?;
+    let TrackConfig::Flexible(flex) = &cfg else {
+        bail!("not the flexible track")
+    };
+    let ring = flex.ring()?;
+    let run = RunConfig::from_doc(&doc)?;
+    let layout = railcosim_shared::VehicleLayout::from_doc(&doc)?;
     let t0 = Instant::now();
-    let mut tt = railcosim_track::flexible::TimeTrack::new(&track, a.step, true)?;
+    let mut track = cfg.build_for(&run, layout.speed, &layout.wheelset_x)?;
     let setup = t0.elapsed();
-    let v0 = 200.0 / 3.6;
-    let xs = [0.0, 2.5, 19.0, 21.5];
+    let mut rails = vec![RailState::default(); layout.wheels];
+    let mut contacts = vec![ContactResult::default(); layout.wheels];
     let mut times = Vec::with_capacity(a.steps);
     let mut sink = 0.0;
     for n in 0..a.steps {
-        let t = (n + 1) as f64 * a.step;
         let start = Instant::now();
-        let mut loads = [railcosim_track::flexible::WheelLoad {
-            rail: 0,
-            x: 0.0,
-            force: [0.0, 0.0],
-        }; 8];
-        for (w, load) in loads.iter_mut().enumerate() {
-            let x = v0 * t + xs[w / 2];
-            let (u, _v) = tt.head(w % 2, x);
-            sink += u[1];
-            *load = railcosim_track::flexible::WheelLoad {
-                rail: w % 2,
-                x,
-                force: [0.0, -80e3],
+        track.rail_states(&mut rails);
+        for (i, (c, r)) in contacts.iter_mut().zip(&rails).enumerate() {
+            let side = if i % 2 == 0 { 1.0 } else { -1.0 };
+            let d = r.displacement;
+            let point = [r.track_x + d[0], side * 0.75 + d[1], d[2]];
+            let mut patches = [Patch::default(); MAX_PATCHES];
+            patches[0].point = point;
+            patches[0].normal = [0.0, 0.0, 1.0];
+            patches[0].normal_force = 80e3;
+            *c = ContactResult {
+                contact: i as u32,
+                n_patches: 1,
+                patches,
+                force: [0.0, 0.0, 80e3],
+                reference_point: point,
+                ..Default::default()
             };
+            sink += d[2];
         }
-        tt.step(&loads);
+        track.advance(n as u64, &contacts).map_err(|e| anyhow::anyhow!("{e}"))?;
         times.push(start.elapsed().as_secs_f64() * 1e6);
     }
     let mut sorted = times.clone();
@@ -71,27 +89,30 @@ pub fn bench_track(a: &BenchTrackArgs) -> anyhow::Result<()> {
         "sleepers": a.sleepers,
         "steps": a.steps,
         "step_s": a.step,
-        "rail_coordinates_per_rail": track.rail_coordinates(),
-        "largest_block": track.largest_block(),
+        "max_freq_hz": flex.max_freq,
+        "rail_coordinates_per_rail": ring.rail_coordinates(),
+        "largest_block": ring.largest_block(),
         "setup_s": setup.as_secs_f64(),
         "p50_us": q(0.5),
         "p90_us": q(0.9),
         "p99_us": q(0.99),
-        "mean_head_deflection_m": -sink / (8.0 * a.steps as f64),
+        "mean_head_displacement_m": sink / (layout.wheels as f64 * a.steps as f64),
     });
     if a.json {
         println!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());
     }
     println!(
-        "Flexible track, {} sleepers, {} rail coordinates per rail, blocks up to {} unknowns (setup {:.2} s):",
+        "Flexible track, {} sleepers, modes to {:.0} Hz: {} rail coordinates per rail, blocks up to {} unknowns (setup {:.2} s):",
         a.sleepers,
-        track.rail_coordinates(),
-        track.largest_block(),
+        flex.max_freq,
+        ring.rail_coordinates(),
+        ring.largest_block(),
         setup.as_secs_f64()
     );
     println!(
-        "  one macro step with 8 moving wheels: p50 {:.0} µs, p90 {:.0} µs, p99 {:.0} µs ({} steps)",
+        "  one macro step with {} moving wheels: p50 {:.0} µs, p90 {:.0} µs, p99 {:.0} µs ({} steps)",
+        layout.wheels,
         q(0.5),
         q(0.9),
         q(0.99),
