@@ -56,6 +56,10 @@ struct TBlock {
     /// indices c + C into a phase table.
     pose: [Vec<[c64; 6]>; 2],
     cidx: Vec<usize>,
+    /// The same shapes as real coefficients per rail (for the cheap sums of
+    /// [`TimeTrack::pose_of`]): u_x = a_re + i a_im, u_y, u_z, θ_x real, θ_y = −iκ u_z, θ_z = iκ u_y;
+    /// stored as [a_re, a_im, u_y, u_z, θ_x, κ u_y, κ u_z].
+    coef: [Vec<[f64; 7]>; 2],
     /// S⁻¹ and C, row-major n × n.
     sinv: Vec<c64>,
     c: Vec<c64>,
@@ -78,9 +82,8 @@ pub struct TimeTrack<R: Deref<Target = RingTrack>> {
     pub t: f64,
     blocks: Vec<TBlock>,
     scratch: Vec<c64>,
-    /// Highest |c| of the rail waves, and the wheels' phase tables of the last step.
+    /// Highest |c| of the rail waves.
     cmax: usize,
-    tables: Vec<Vec<c64>>,
 }
 
 impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
@@ -143,7 +146,26 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
             let sinv = s_eff.partial_piv_lu().solve(Mat::<c64>::identity(n, n));
             let weight = if b == 0 || 2 * b == ns { 1.0 } else { 2.0 };
             let zero = vec![c64::new(0.0, 0.0); n];
-            let pose = [0, 1].map(|r| blk.waves.iter().map(|&wi| track.waves[wi].pose[r]).collect());
+            let pose: [Vec<[c64; 6]>; 2] =
+                [0, 1].map(|r| blk.waves.iter().map(|&wi| track.waves[wi].pose[r]).collect());
+            let coef = [0, 1].map(|r| {
+                blk.waves
+                    .iter()
+                    .map(|&wi| {
+                        let w = &track.waves[wi];
+                        let p = w.pose[r];
+                        [
+                            p[0].re,
+                            p[0].im,
+                            p[1].re,
+                            p[2].re,
+                            p[3].re,
+                            w.kappa * p[1].re,
+                            w.kappa * p[2].re,
+                        ]
+                    })
+                    .collect()
+            });
             let cidx = blk
                 .waves
                 .iter()
@@ -155,6 +177,7 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
                 weight,
                 pose,
                 cidx,
+                coef,
                 sinv: (0..n * n).map(|ij| sinv[(ij / n, ij % n)]).collect(),
                 c: (0..n * n).map(|ij| c[(ij / n, ij % n)]).collect(),
                 z: zero.clone(),
@@ -173,7 +196,6 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
             blocks,
             scratch: vec![],
             cmax,
-            tables: vec![],
         })
     }
 
@@ -205,20 +227,32 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
         }
     }
 
-    /// Adds the generalised load `load` on rail r's head (phase table `tab` of its position) to
-    /// `f` of every block (`f_next` when `into_next`, else straight into the accelerations as
-    /// M⁻¹ f: the correction of a step's start for a changed load).
-    fn add_load(&mut self, rail: usize, tab: &[c64], load: &[f64; 6], into_next: bool) {
+    /// The phases e^{iκ_m x} / √l_R of every block's waves in block order at x (`tab` is
+    /// scratch for the phase table): one wheel's H of the module docs together with the
+    /// shapes, with which its loads enter and its pose is read.
+    pub fn head_shapes(&self, x: f64, tab: &mut Vec<c64>, out: &mut Vec<c64>) {
+        self.phases(x, tab);
+        out.clear();
+        for blk in &self.blocks {
+            out.extend(blk.cidx.iter().map(|&ci| tab[ci]));
+        }
+    }
+
+    /// Adds the generalised load `load` on rail r's head (its phases `hs`,
+    /// [`TimeTrack::head_shapes`]) to every block: to `f_next` when `into_next`, else straight
+    /// into the accelerations as M⁻¹ f (the correction of a step's start for a changed load).
+    /// Mode m takes conj(P_m e^{iκx}/√l_R) · Q, P_m's components real or imaginary.
+    fn add_load(&mut self, rail: usize, hs: &[c64], load: &[f64; 6], into_next: bool) {
+        let mut off = 0;
+        let [qx, qy, qz, mx, my, mz] = *load;
         for blk in &mut self.blocks {
             let nb = blk.waves.len();
-            for (i, (sh, &ci)) in blk.pose[rail].iter().zip(&blk.cidx).enumerate() {
-                let ph = tab[ci];
-                let mut acc = c64::new(0.0, 0.0);
-                for k in 0..6 {
-                    if load[k] != 0.0 {
-                        acc += (sh[k] * ph).conj() * load[k];
-                    }
-                }
+            for (i, (a, ph)) in blk.coef[rail].iter().zip(&hs[off..off + nb]).enumerate() {
+                let g = c64::new(
+                    a[0] * qx + a[2] * qy + a[3] * qz + a[4] * mx,
+                    -a[1] * qx + a[6] * my - a[5] * mz,
+                );
+                let acc = ph.conj() * g;
                 let row = rail * nb + i;
                 if into_next {
                     blk.f_next[row] += acc;
@@ -226,25 +260,50 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
                     blk.zdd[row] += acc / blk.m[row];
                 }
             }
+            off += nb;
         }
     }
 
-    /// Pose of rail r's head (the work-conjugate of [`HeadLoad`]) for a phase table, from the
-    /// block vectors chosen by `of` (z, ż, or a combination).
-    fn pose_of(&self, rail: usize, tab: &[c64], of: impl Fn(&TBlock, usize) -> c64) -> [f64; 6] {
-        let mut out = [0.0; 6];
+    /// Pose of rail r's head for its phases `hs` from two block vectors at once (chosen by
+    /// `of`: z, ż, y or a combination): Re Σ P_m e^{iκx} q_m / √l_R, one real product per
+    /// component and wave.
+    fn pose_of2(&self, rail: usize, hs: &[c64], of: impl Fn(&TBlock, usize) -> (c64, c64)) -> [[f64; 6]; 2] {
+        let mut out = [[0.0; 6]; 2];
+        let mut off = 0;
         for blk in &self.blocks {
             let nb = blk.waves.len();
-            let mut acc = [c64::new(0.0, 0.0); 6];
-            for (i, (sh, &ci)) in blk.pose[rail].iter().zip(&blk.cidx).enumerate() {
-                let q = of(blk, rail * nb + i) * tab[ci];
-                for k in 0..6 {
-                    acc[k] += sh[k] * q;
+            let mut acc = [[0.0; 6]; 2];
+            for (i, (a, ph)) in blk.coef[rail].iter().zip(&hs[off..off + nb]).enumerate() {
+                let (q0, q1) = of(blk, rail * nb + i);
+                for (acc, q) in acc.iter_mut().zip([q0, q1]) {
+                    let pq = ph * q;
+                    accumulate(acc, a, pq);
                 }
             }
-            for k in 0..6 {
-                out[k] += blk.weight * acc[k].re;
+            for (o, a) in out.iter_mut().zip(&acc) {
+                for k in 0..6 {
+                    o[k] += blk.weight * a[k];
+                }
             }
+            off += nb;
+        }
+        out
+    }
+
+    /// Pose of rail r's head for its phases `hs` from one block vector.
+    fn pose_of(&self, rail: usize, hs: &[c64], of: impl Fn(&TBlock, usize) -> c64) -> [f64; 6] {
+        let mut out = [0.0; 6];
+        let mut off = 0;
+        for blk in &self.blocks {
+            let nb = blk.waves.len();
+            let mut acc = [0.0; 6];
+            for (i, (a, ph)) in blk.coef[rail].iter().zip(&hs[off..off + nb]).enumerate() {
+                accumulate(&mut acc, a, ph * of(blk, rail * nb + i));
+            }
+            for k in 0..6 {
+                out[k] += blk.weight * acc[k];
+            }
+            off += nb;
         }
         out
     }
@@ -252,12 +311,10 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
     /// Pose of rail r's head at x (track frame: the crown's displacement (x, y, z), m, and
     /// the head's rotation about x, y, z, rad) and its rate.
     pub fn pose(&self, rail: usize, x: f64) -> ([f64; 6], [f64; 6]) {
-        let mut tab = vec![];
-        self.phases(x, &mut tab);
-        (
-            self.pose_of(rail, &tab, |b, i| b.z[i]),
-            self.pose_of(rail, &tab, |b, i| b.zd[i]),
-        )
+        let (mut tab, mut hs) = (vec![], vec![]);
+        self.head_shapes(x, &mut tab, &mut hs);
+        let [p, v] = self.pose_of2(rail, &hs, |b, i| (b.z[i], b.zd[i]));
+        (p, v)
     }
 
     /// Advances by h with the wheel loads at t + h (those of t were given at the last step).
@@ -305,41 +362,42 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
         self.scratch = r;
     }
 
-    /// The free response's pose of rail r's head at the phase table's position, and
+    /// The free response's pose of rail r's head for its shapes at t + h, and
     /// H ᵀ (a₂ z + ż) there (with which the head's velocity at t + h follows from its pose:
     /// v = a₂ p − H ᵀ (a₂ z + ż)).
-    pub fn free_pose(&self, rail: usize, tab: &[c64]) -> ([f64; 6], [f64; 6]) {
+    pub fn free_pose(&self, rail: usize, hs: &[c64]) -> ([f64; 6], [f64; 6]) {
         let a2 = 2.0 / self.h;
-        (
-            self.pose_of(rail, tab, |b, i| b.y[i]),
-            self.pose_of(rail, tab, |b, i| b.z[i] * a2 + b.zd[i]),
-        )
+        let [p, w] = self.pose_of2(rail, hs, |b, i| (b.y[i], b.z[i] * a2 + b.zd[i]));
+        (p, w)
     }
 
     /// Ends the step begun by [`TimeTrack::begin_step`] with the loads at t + h:
     /// z_{n+1} = y + S⁻¹ f_{n+1}, then ż, z̈ by Newmark.
     pub fn end_step(&mut self, loads: &[HeadLoad]) {
-        let mut tables = std::mem::take(&mut self.tables);
-        tables.resize_with(loads.len(), Vec::new);
-        for (w, tab) in loads.iter().zip(tables.iter_mut()) {
-            self.phases(w.x, tab);
-        }
+        let mut tab = vec![];
+        let shapes: Vec<Vec<c64>> = loads
+            .iter()
+            .map(|w| {
+                let mut hs = vec![];
+                self.head_shapes(w.x, &mut tab, &mut hs);
+                hs
+            })
+            .collect();
         let at: Vec<(usize, &[c64], [f64; 6])> = loads
             .iter()
-            .zip(&tables)
-            .map(|(w, t)| (w.rail, t.as_slice(), w.load))
+            .zip(&shapes)
+            .map(|(w, hs)| (w.rail, hs.as_slice(), w.load))
             .collect();
         self.end_step_at(&at);
-        self.tables = tables;
     }
 
-    /// [`TimeTrack::end_step`] with the loads' phase tables given: (rail, table, load).
+    /// [`TimeTrack::end_step`] with the loads' head shapes given: (rail, shapes, load).
     pub fn end_step_at(&mut self, loads: &[(usize, &[c64], [f64; 6])]) {
         for blk in &mut self.blocks {
             blk.f_next.iter_mut().for_each(|v| *v = c64::new(0.0, 0.0));
         }
-        for (rail, tab, load) in loads {
-            self.add_load(*rail, tab, load, true);
+        for (rail, hs, load) in loads {
+            self.add_load(*rail, hs, load, true);
         }
         let h = self.h;
         let (a0, a1) = (4.0 / (h * h), 4.0 / h);
@@ -362,16 +420,16 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
         self.t += self.h;
     }
 
-    /// Pose of rail r's head (as [`TimeTrack::pose`]) at the phase table's position.
-    pub fn pose_at(&self, rail: usize, tab: &[c64]) -> [f64; 6] {
-        self.pose_of(rail, tab, |b, i| b.z[i])
+    /// Pose of rail r's head (as [`TimeTrack::pose`]) for its shapes.
+    pub fn pose_at(&self, rail: usize, hs: &[c64]) -> [f64; 6] {
+        self.pose_of(rail, hs, |b, i| b.z[i])
     }
 
     /// Changes the load at the start of the step about to begin: the accelerations z̈_n take
     /// the difference `delta` between the load the contact reported and the one the last step
     /// ended with (M z̈ = f − C ż − K z with M diagonal).
-    pub fn correct_start(&mut self, rail: usize, tab: &[c64], delta: &[f64; 6]) {
-        self.add_load(rail, tab, delta, false);
+    pub fn correct_start(&mut self, rail: usize, hs: &[c64], delta: &[f64; 6]) {
+        self.add_load(rail, hs, delta, false);
     }
 
     /// The step's compliance of rail r's head at x (6 × 6, track frame, row: pose, column:
@@ -412,10 +470,10 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
         for blk in &mut self.blocks {
             blk.f_next.iter_mut().for_each(|v| *v = c64::new(0.0, 0.0));
         }
-        let mut tab = vec![];
+        let (mut tab, mut hs) = (vec![], vec![]);
         for w in loads {
-            self.phases(w.x, &mut tab);
-            self.add_load(w.rail, &tab, &w.load, true);
+            self.head_shapes(w.x, &mut tab, &mut hs);
+            self.add_load(w.rail, &hs, &w.load, true);
         }
         for blk in &mut self.blocks {
             let n = blk.n;
@@ -491,4 +549,18 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
             blk.zdd[i] = -acc / blk.m[i];
         }
     }
+}
+
+/// Adds Re(P e^{iκx} q) for one wave (pq = e^{iκx} q / √l_R, P by its real coefficients
+/// [a_re, a_im, u_y, u_z, θ_x, κ u_y, κ u_z]) to the six pose components.
+#[inline(always)]
+fn accumulate(acc: &mut [f64; 6], a: &[f64; 7], pq: c64) {
+    let (re, im) = (pq.re, pq.im);
+    acc[0] += a[0] * re - a[1] * im;
+    acc[1] += a[2] * re;
+    acc[2] += a[3] * re;
+    acc[3] += a[4] * re;
+    // θ_y = Re(−iκ u_z pq) = κ u_z Im(pq), θ_z = Re(iκ u_y pq) = −κ u_y Im(pq).
+    acc[4] += a[6] * im;
+    acc[5] -= a[5] * im;
 }

@@ -160,8 +160,8 @@ struct Wheel {
     /// The load the last step ended with (at the wheel's present position).
     used: Vector6<f64>,
     prev: Option<Previous>,
-    /// Phase table of the present position.
-    tab: Vec<c64>,
+    /// Head shapes at the present position ([`TimeTrack::head_shapes`]).
+    hs: Vec<c64>,
 }
 
 /// The flexible track of a run.
@@ -255,8 +255,8 @@ impl FlexibleTrack {
         let mut wheels = vec![];
         for &x0 in wheelset_x {
             for rail in 0..2 {
-                let mut tab = vec![];
-                time.phases(x0, &mut tab);
+                let (mut tab, mut hs) = (vec![], vec![]);
+                time.head_shapes(x0, &mut tab, &mut hs);
                 wheels.push(Wheel {
                     rail,
                     x0,
@@ -265,7 +265,7 @@ impl FlexibleTrack {
                     offset: Vector6::zeros(),
                     used: Vector6::zeros(),
                     prev: None,
-                    tab,
+                    hs,
                 });
             }
         }
@@ -401,7 +401,7 @@ impl TrackModel for FlexibleTrack {
             for (w, q) in self.wheels.iter().zip(&q_now) {
                 let delta: [f64; 6] = std::array::from_fn(|k| q[k] - w.used[k]);
                 if delta.iter().any(|v| *v != 0.0) {
-                    self.time.correct_start(w.rail, &w.tab, &delta);
+                    self.time.correct_start(w.rail, &w.hs, &delta);
                 }
             }
         }
@@ -438,13 +438,14 @@ impl TrackModel for FlexibleTrack {
         // The step: the free response, the loads at t_{n+1} with the track's response, the rest.
         self.time.begin_step();
         let mut loads: Vec<[f64; 6]> = Vec::with_capacity(nw);
+        let mut tab = vec![];
         let mut frees = Vec::with_capacity(nw);
         for i in 0..nw {
             let x1 = self.x_at(i, n + 1);
             let rail = self.wheels[i].rail;
-            let mut tab = std::mem::take(&mut self.wheels[i].tab);
-            self.time.phases(x1, &mut tab);
-            let (pf, hz) = self.time.free_pose(rail, &tab);
+            let mut hs = std::mem::take(&mut self.wheels[i].hs);
+            self.time.head_shapes(x1, &mut tab, &mut hs);
+            let (pf, hz) = self.time.free_pose(rail, &hs);
             let (pf, hz) = (Vector6::from_column_slice(&pf), Vector6::from_column_slice(&hz));
             let (k6, c6, v_wheel) = &lins[i];
             let c = &contacts[i];
@@ -469,19 +470,19 @@ impl TrackModel for FlexibleTrack {
             let q = a.lu().solve(&rhs).unwrap_or(q0);
             loads.push(std::array::from_fn(|k| q[k]));
             frees.push(hz);
-            self.wheels[i].tab = tab;
+            self.wheels[i].hs = hs;
             self.wheels[i].used = q;
         }
         let at: Vec<(usize, &[c64], [f64; 6])> = self
             .wheels
             .iter()
             .zip(&loads)
-            .map(|(w, q)| (w.rail, w.tab.as_slice(), *q))
+            .map(|(w, q)| (w.rail, w.hs.as_slice(), *q))
             .collect();
         self.time.end_step_at(&at);
         for (i, hz) in frees.iter().enumerate() {
             let w = &self.wheels[i];
-            let p = Vector6::from_column_slice(&self.time.pose_at(w.rail, &w.tab));
+            let p = Vector6::from_column_slice(&self.time.pose_at(w.rail, &w.hs));
             let w = &mut self.wheels[i];
             w.rate = p * a2 - hz;
             w.pose = p;
