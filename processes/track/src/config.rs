@@ -3,9 +3,13 @@
 //! ring of sleepers, see [`crate::flexible`]).
 //!
 //! Rigid-track keys (SI): `cant` (slope, 1/40), `rail_half_spacing` (m, 0.75),
-//! `static_wheel_load` (N; absent: tare at the first step), and the track data it is derived
-//! from: `rail_e`, `rail_iy`, `rail_iz`, `rail_mass`, `pad_kz`, `pad_ky`, `pad_loss`,
-//! `sleeper_mass`, `sleeper_spacing`, `ballast_k`, `ballast_loss`.
+//! `static_wheel_load` (N; absent: tare at the first step), and the track data whose flexible
+//! track it is the rigid equivalent of ([`crate::rigid`]): `pad_kz`, `pad_ky`, `pad_loss`,
+//! `sleeper_mass`, `sleeper_spacing`, `ballast_k`, `ballast_loss` (ranges as the flexible
+//! track's). With the defaults the body is [`crate::rigid::FLEXIBLE_DEFAULT`]; other data
+//! compute the equivalent on a 32-sleeper ring (modes to 3 kHz, 20 mm mesh: within 1 % of the
+//! 128-sleeper one; the rail modes are cached). The rail is the 60E1 section of the flexible
+//! track, so the former keys `rail_e`, `rail_iy`, `rail_iz`, `rail_mass` are gone.
 //!
 //! Flexible-track keys (SI; defaults of [`crate::flexible::TrackParams`]): `sleepers` (16, 32,
 //! 64 or 128; 128), `max_freq` (Hz, highest kept rail mode, 500 to 5000; 3000), `mesh_size` (m,
@@ -21,8 +25,8 @@ use railcosim_shared::{Range, RunConfig, ScenarioDoc, ScenarioError, Section, Tr
 
 use crate::error::TrackError;
 use crate::fixed::FixedRails;
-use crate::flexible::{FlexibleConfig, FlexibleTrack, TrackParams};
-use crate::rigid::{RigidTrack, RigidTrackParams, TrackData};
+use crate::flexible::{FlexibleConfig, FlexibleTrack, RigidEquivalent, TrackParams};
+use crate::rigid::{FLEXIBLE_DEFAULT, RigidTrack, RigidTrackParams, TrackBody, TrackData};
 
 pub const MODELS: &[&str] = &["fixed", "rigid", "flexible"];
 
@@ -84,18 +88,16 @@ impl TrackConfig {
             "rigid" => {
                 let d = TrackData::default();
                 let pos = Range::Positive;
+                let k = Range::Closed(1e6, 1e10);
                 let data = TrackData {
-                    rail_e: s.f64("rail_e", d.rail_e, pos, "Pa")?,
-                    rail_iy: s.f64("rail_iy", d.rail_iy, pos, "m^4")?,
-                    rail_iz: s.f64("rail_iz", d.rail_iz, pos, "m^4")?,
-                    rail_mass: s.f64("rail_mass", d.rail_mass, pos, "kg/m")?,
-                    pad_kz: s.f64("pad_kz", d.pad_kz, pos, "N/m")?,
-                    pad_ky: s.f64("pad_ky", d.pad_ky, pos, "N/m")?,
-                    pad_loss: s.f64("pad_loss", d.pad_loss, Range::NonNegative, "-")?,
-                    sleeper_mass: s.f64("sleeper_mass", d.sleeper_mass, pos, "kg")?,
-                    sleeper_spacing: s.f64("sleeper_spacing", d.sleeper_spacing, pos, "m")?,
-                    ballast_k: s.f64("ballast_k", d.ballast_k, pos, "N/m")?,
-                    ballast_loss: s.f64("ballast_loss", d.ballast_loss, Range::NonNegative, "-")?,
+                    pad_kz: s.f64("pad_kz", d.pad_kz, k, "N/m")?,
+                    pad_ky: s.f64("pad_ky", d.pad_ky, k, "N/m")?,
+                    pad_loss: s.f64("pad_loss", d.pad_loss, Range::Closed(0.0, 2.0), "-")?,
+                    sleeper_mass: s.f64("sleeper_mass", d.sleeper_mass, Range::Closed(10.0, 2000.0), "kg")?,
+                    sleeper_spacing: s.f64("sleeper_spacing", d.sleeper_spacing, Range::Closed(0.3, 1.2), "m")?,
+                    ballast_k: s.f64("ballast_k", d.ballast_k, k, "N/m")?,
+                    ballast_loss: s.f64("ballast_loss", d.ballast_loss, Range::Closed(0.0, 5.0), "-")?,
+                    ..d
                 };
                 TrackConfig::Rigid {
                     data,
@@ -151,7 +153,30 @@ impl TrackConfig {
                 static_wheel_load,
             } => {
                 let mut p = RigidTrackParams::new(data, speed, wheelset_x.to_vec());
-                p.body = data.body(*rail_half_spacing);
+                p.body = if *data == TrackData::default() {
+                    TrackBody::from_equivalent(&FLEXIBLE_DEFAULT, *rail_half_spacing)
+                } else {
+                    // The rigid equivalent of these data's flexible track (module docs).
+                    let flex = FlexibleConfig {
+                        track: TrackParams {
+                            sleepers: 32,
+                            spacing: data.sleeper_spacing,
+                            pad_kz: data.pad_kz,
+                            pad_ky: data.pad_ky,
+                            pad_loss: data.pad_loss,
+                            sleeper_mass: data.sleeper_mass,
+                            ballast_k: data.ballast_k,
+                            ballast_loss: data.ballast_loss,
+                            rail_half_spacing: *rail_half_spacing,
+                            cant: *cant,
+                            ..TrackParams::default()
+                        },
+                        max_freq: 3000.0,
+                        mesh_size: 0.02,
+                    };
+                    let ring = flex.ring()?;
+                    TrackBody::from_equivalent(&RigidEquivalent::of(&ring), *rail_half_spacing)
+                };
                 p.rail_half_spacing = *rail_half_spacing;
                 p.cant = *cant;
                 p.static_wheel_load = *static_wheel_load;
@@ -184,6 +209,9 @@ mod tests {
         };
         assert_eq!(data.pad_kz, 1.5e8);
         assert_eq!(*cant, 1.0 / 40.0);
+        let c = TrackConfig::from_doc(&doc("[track]\nmodel = \"rigid\"\n")).unwrap();
+        let e = TrackConfig::from_doc(&doc("[track]\nmodel = \"rigid\"\nrail_iy = 3e-5\n")).unwrap_err();
+        assert_eq!(e.key, "track.rail_iy");
         let run = RunConfig::from_doc(&doc("")).unwrap();
         let coach = railcosim_shared::VehicleLayout::from_doc(&doc("[vehicle]\nmodel = \"coach\"\n")).unwrap();
         let t = c.build_for(&run, 50.0, &coach.wheelset_x).unwrap();

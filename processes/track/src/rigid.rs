@@ -3,39 +3,38 @@
 //! ground. Both rails under that wheelset belong to the body; the rails are canted 1/40 towards the
 //! track centre. Inertial frame (x along the track, y left, z up), SI.
 //!
-//! # Derivation of the track body from the track's parameters
+//! # The track body: the flexible track's static stiffness and first resonance
 //!
-//! Each rail is an Euler–Bernoulli beam on a Winkler foundation made of the discrete rail seats
-//! smeared over the sleeper spacing a. Per rail seat the pad (k_p) is in series with half of the
-//! sleeper's ballast spring (k_b / 2, the ballast per sleeper carries both rails), so
+//! The body is the rigid equivalent of the flexible track (RF, [`crate::flexible`]) with the
+//! same rails, pads, sleepers and ballast, so that RR and RF differ only in the track's
+//! flexibility. Per rail and direction ([`crate::flexible::equivalent`]): the static stiffness
+//! K under a wheelset (averaged over the bay as compliances), the first resonance f₀ (largest
+//! receptance, 20–300 Hz) and the loss factor there η = 1 / (K |H(f₀)|); m = K / ω₀²,
+//! c = η K / ω₀. The flexible ring of the project's defaults (60E1, pads 120 / 40 / 40 MN/m per
+//! rail seat η 0.2, sleepers 300 kg every 0.6 m, ballast 120 MN/m per sleeper η 1.0; 128
+//! sleepers, modes to 3 kHz, 10 mm mesh) gives, per rail:
 //!
-//!   k_seat = (1/k_p + 2/k_b)⁻¹,  foundation modulus k_f = k_seat / a,
-//!   β = (k_f / (4 E I))^{1/4},   static point stiffness under a wheel K = 2 k_f / β
+//! | | K MN/m | f₀ Hz | η | m kg | c kN s/m |
+//! |---|---|---|---|---|---|
+//! | vertical (both rails down) | 100.05 | 82.59 | 1.037 | 371.5 | 200.0 |
+//! | lateral (both the same way) | 13.81 | 88.47 | 0.572 | 44.70 | 14.22 |
+//! | roll (left down, right up) | 97.03 | 76.61 | 1.062 | 418.8 | 214.2 |
 //!
-//! (Hetényi: w(0) = P β / (2 k_f)). The first track resonance is the in-phase bouncing of rail and
-//! sleepers on the foundation, ω_0 = sqrt(k_f / m') with m' = m_rail + m_sleeper / (2 a) per metre;
-//! the body's mass is the one that puts a single DOF's resonance there, m = K / ω_0². Damping: the
-//! loss factors are combined with the series compliances, η = (η_p/k_p + 2 η_b/k_b) / (1/k_p +
-//! 2/k_b), and turned into viscous damping at ω_0, c = η K / ω_0. With the project's default track data (UIC60:
-//! E = 210 GPa, I_y = 30.38e-6 m⁴ vertical, I_z = 5.12e-6 m⁴ lateral, 60.21 kg/m; pad 120 MN/m
-//! vertical, 40 MN/m lateral, η_p = 0.2; sleeper 300 kg every 0.6 m; ballast 120 MN/m per sleeper,
-//! η_b = 1.0), per rail:
+//! ([`FLEXIBLE_DEFAULT`]; a test recomputes them on a 32-sleeper ring with a 20 mm mesh, within
+//! 1 %). The body carries both rails at ±b (b = 0.75 m): k_z = 2 K_v, m_z = 2 m_v, c_z = 2 c_v;
+//! k_y = 2 K_l, m_y = 2 m_l, c_y = 2 c_l; roll about the track centre at rail-top level
+//! k_φ = 2 K_r b², I_φ = 2 m_r b², c_φ = 2 c_r b². The coach's track body: k_z = 200.1 MN/m,
+//! m_z = 743 kg, c_z = 400 kN s/m; k_y = 27.6 MN/m, m_y = 89.4 kg, c_y = 28.4 kN s/m;
+//! k_φ = 109.2 MN m/rad, I_φ = 471 kg m², c_φ = 241 kN m s/rad.
 //!
-//! | | k_seat MN/m | k_f MN/m² | β 1/m | K MN/m | f_0 Hz | m kg | η | c kN s/m |
-//! |---|---|---|---|---|---|---|---|---|
-//! | vertical | 40.0 | 66.7 | 1.271 | 104.9 | 73.9 | 487 | 0.733 | 165.6 |
-//! | lateral | 24.0 | 40.0 | 1.746 | 45.8 | 57.2 | 355 | 0.520 | 66.4 |
-//!
-//! (computed by [`TrackData::body`]; a unit test checks the numbers). The body carries both rails
-//! at ±b (b = 0.75 m): k_z = 2 K_v, m_z = 2 m_v, c_z = 2 c_v; k_y = 2 K_l, m_y = 2 m_l, c_y = 2 c_l;
-//! roll about the track centre at rail-top level k_φ = 2 K_v b², I_φ = 2 m_v b², c_φ = 2 c_v b².
-//! The coach's track body: k_z = 209.8 MN/m, m_z = 974 kg (73.9 Hz), c_z = 331 kN s/m;
-//! k_y = 91.6 MN/m, m_y = 710 kg (57.2 Hz), c_y = 133 kN s/m; k_φ = 118.0 MN m/rad, I_φ = 548 kg m².
-//! The rigid body should come from the flexible track's static receptance under a wheel; until the flexible
-//! track exists, the Winkler beam above stands in for it (same rail, pad, sleeper, ballast data),
-//! and [`RigidTrackParams::body`] can be replaced by the flexible track's numbers then.
-//! Neglected: the coupling of neighbouring wheelsets through the rail (β · 2.56 m = 3.3: < 4 %),
-//! rail torsion, and the discrete-support (pinned–pinned) effects the flexible track adds.
+//! Before, the body was a Winkler estimate (Euler–Bernoulli rail on the rail seats smeared
+//! over the spacing, the pad in series with half the sleeper's ballast): vertical 104.9 MN/m,
+//! 73.9 Hz, lateral 45.8 MN/m, 57.2 Hz per rail ([`TrackData::winkler`], kept as a cross-check).
+//! The flexible track is 5 % softer vertically (rail shear, foot, discrete support) and 3.3
+//! times softer laterally: the head's lateral motion is mostly the rail's roll on its pads,
+//! which the Winkler beam leaves out (docs/flexible-track.md).
+//! Neglected: the coupling of neighbouring wheelsets through the rail, and all the flexible
+//! track's modes above its first ones (pinned–pinned and the rail's own).
 //!
 //! # Equations of motion (small angles; displacements from the loaded static position)
 //!
@@ -73,6 +72,7 @@ use railcosim_shared::output::Table;
 use railcosim_shared::{ContactResult, ModelError, RailState, TrackModel};
 
 use crate::error::TrackError;
+use crate::flexible::{Equivalent, RigidEquivalent};
 
 /// Track parameters the rigid body is derived from (SI).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -139,9 +139,68 @@ pub struct TrackBody {
     pub c_roll: f64,
 }
 
+/// The flexible track's rigid equivalent for the project's default track data (module docs;
+/// computed by [`RigidEquivalent::of`] on the 128-sleeper ring, modes to 3 kHz, 10 mm mesh).
+pub const FLEXIBLE_DEFAULT: RigidEquivalent = RigidEquivalent {
+    vertical: Equivalent {
+        stiffness: 100.05e6,
+        resonance_hz: 82.59,
+        loss_factor: 1.037,
+        mass: 371.5,
+        damping: 200.0e3,
+    },
+    lateral: Equivalent {
+        stiffness: 13.81e6,
+        resonance_hz: 88.47,
+        loss_factor: 0.572,
+        mass: 44.70,
+        damping: 14.22e3,
+    },
+    roll: Equivalent {
+        stiffness: 97.03e6,
+        resonance_hz: 76.61,
+        loss_factor: 1.062,
+        mass: 418.8,
+        damping: 214.2e3,
+    },
+};
+
+impl TrackBody {
+    /// The body under one wheelset with rails at ±b from the per-rail equivalents.
+    pub fn from_equivalent(e: &RigidEquivalent, b: f64) -> TrackBody {
+        TrackBody {
+            m_y: 2.0 * e.lateral.mass,
+            m_z: 2.0 * e.vertical.mass,
+            i_roll: 2.0 * e.roll.mass * b * b,
+            k_y: 2.0 * e.lateral.stiffness,
+            k_z: 2.0 * e.vertical.stiffness,
+            k_roll: 2.0 * e.roll.stiffness * b * b,
+            c_y: 2.0 * e.lateral.damping,
+            c_z: 2.0 * e.vertical.damping,
+            c_roll: 2.0 * e.roll.damping * b * b,
+        }
+    }
+}
+
 impl TrackData {
-    /// Single-rail equivalent for a pad stiffness and a bending stiffness (module docs).
-    pub fn equivalent(&self, pad_k: f64, second_moment: f64) -> RailEquivalent {
+    /// The track body under one wheelset with rails at ±b: the flexible track's rigid
+    /// equivalent ([`FLEXIBLE_DEFAULT`]) for the default data; other data get the Winkler
+    /// estimate here ([`TrackData::winkler_body`]) — the scenario's rigid track computes their
+    /// flexible equivalent instead ([`crate::config`]).
+    pub fn body(&self, b: f64) -> TrackBody {
+        if *self == TrackData::default() {
+            TrackBody::from_equivalent(&FLEXIBLE_DEFAULT, b)
+        } else {
+            self.winkler_body(b)
+        }
+    }
+
+    /// Winkler single-rail equivalent for a pad stiffness and a bending stiffness (the old
+    /// estimate): the rail seat k_seat = (1/k_p + 2/k_b)⁻¹ (the pad in series with half the
+    /// sleeper's ballast) smeared over the spacing, k_f = k_seat / a, β = (k_f / 4EI)^{1/4},
+    /// K = 2 k_f / β (Hetényi), ω₀² = k_f / (m_rail + m_sleeper / 2a), m = K / ω₀², the loss
+    /// factors combined over the series compliances and turned viscous at ω₀.
+    pub fn winkler(&self, pad_k: f64, second_moment: f64) -> RailEquivalent {
         let kb = 0.5 * self.ballast_k;
         let seat = 1.0 / (1.0 / pad_k + 1.0 / kb);
         let kf = seat / self.sleeper_spacing;
@@ -163,10 +222,10 @@ impl TrackData {
         }
     }
 
-    /// The track body under one wheelset with rails at ±b.
-    pub fn body(&self, b: f64) -> TrackBody {
-        let v = self.equivalent(self.pad_kz, self.rail_iy);
-        let l = self.equivalent(self.pad_ky, self.rail_iz);
+    /// The Winkler estimate of the body under one wheelset with rails at ±b.
+    pub fn winkler_body(&self, b: f64) -> TrackBody {
+        let v = self.winkler(self.pad_kz, self.rail_iy);
+        let l = self.winkler(self.pad_ky, self.rail_iz);
         TrackBody {
             m_y: 2.0 * l.mass,
             m_z: 2.0 * v.mass,
@@ -540,10 +599,10 @@ mod tests {
     use super::*;
 
     #[test]
-    fn derived_numbers_match_the_documented_table() {
+    fn winkler_numbers_match_the_documented_figures() {
         let d = TrackData::default();
-        let v = d.equivalent(d.pad_kz, d.rail_iy);
-        let l = d.equivalent(d.pad_ky, d.rail_iz);
+        let v = d.winkler(d.pad_kz, d.rail_iy);
+        let l = d.winkler(d.pad_ky, d.rail_iz);
         let close = |a: f64, b: f64, tol: f64| (a - b).abs() <= tol * b.abs();
         assert!(close(v.seat_stiffness, 40e6, 1e-9));
         assert!(close(v.beta, 1.271, 2e-3), "{}", v.beta);

@@ -5,14 +5,17 @@
 //! - [`ring`]: the track on the ring, its Bloch blocks, receptances and statics;
 //! - [`integrate`]: its time integration with moving wheel loads;
 //! - [`model`]: the track model of a run (rail states under the wheels, contact forces, tare);
+//! - [`equivalent`]: the rigid-rails body derived from the ring (RR from RF);
 //! - [`error`]: the errors.
 
+pub mod equivalent;
 pub mod error;
 pub mod integrate;
 pub mod model;
 pub mod params;
 pub mod ring;
 
+pub use equivalent::{Equivalent, RigidEquivalent};
 pub use error::FlexibleError;
 pub use integrate::{HeadLoad, TimeTrack, WheelLoad};
 pub use model::{FlexibleConfig, FlexibleTrack};

@@ -95,6 +95,8 @@ pub enum Loading {
     Vertical,
     /// Both rails pushed the same way laterally (antimetric about the track centre plane).
     Lateral,
+    /// The left rail pushed down, the right one up (the rails' roll about the track centre).
+    Roll,
 }
 
 /// Static response of [`RingTrack::statics`].
@@ -445,6 +447,7 @@ impl RingTrack {
         match loading {
             Loading::Vertical => [[0.0, -1.0], [0.0, -1.0]],
             Loading::Lateral => [[1.0, 0.0], [1.0, 0.0]],
+            Loading::Roll => [[0.0, -1.0], [0.0, 1.0]],
         }
     }
 
@@ -454,8 +457,19 @@ impl RingTrack {
         let x = self.x_of(at);
         let (head, _, _) = self.solve(2.0 * std::f64::consts::PI * freq_hz, true, x, Self::forces(loading), x);
         match loading {
-            Loading::Vertical => -head[0][1],
+            Loading::Vertical | Loading::Roll => -head[0][1],
             Loading::Lateral => head[0][0],
+        }
+    }
+
+    /// Static receptance (m/N, undamped, ω = 0) of the left rail's head under the loading of
+    /// [`RingTrack::receptance`].
+    pub fn static_receptance(&self, loading: Loading, at: At) -> f64 {
+        let x = self.x_of(at);
+        let (head, _, _) = self.solve(0.0, false, x, Self::forces(loading), x);
+        match loading {
+            Loading::Vertical | Loading::Roll => -head[0][1].re,
+            Loading::Lateral => head[0][0].re,
         }
     }
 

@@ -1,6 +1,7 @@
 //! The flexible track against a beam on an elastic foundation, its symmetry and its
 //! convergence (Kaiser 2012 §2.2 and Figure 6).
 
+use super::equivalent::RigidEquivalent;
 use super::*;
 use crate::rail_modes::{ModesParams, RailModes, SectionModel};
 use std::collections::HashMap;
@@ -306,4 +307,42 @@ fn moving_load_passes_the_sleepers_at_v_over_a() {
     }
     let f_pass = v / t.params.spacing;
     assert!((fbest - f_pass).abs() <= 2.0, "dominant {fbest} Hz vs {f_pass} Hz");
+}
+
+/// The rigid-rails body (RR) is the flexible track's rigid equivalent: recomputed on a
+/// 32-sleeper ring with the tests' 20 mm mesh, the figures pinned in `crate::rigid` (128
+/// sleepers, 10 mm) agree within 1.5 % (the statics and the first resonances converge in the
+/// ring length within 1 % below 300 Hz, `vertical_frf_of_32_sleepers_is_close_to_64_and_128`).
+/// Independently: the vertical stiffness lies within 10 % of the Winkler beam's, and the roll
+/// stiffness per rail (rails loaded in opposite senses: the sleeper rolls instead of bouncing)
+/// lies between that of a sleeper held in roll and the vertical one — the ballast under the
+/// 2.5 m sleeper resists roll with k_b L² / 12 against the rails' 2 b² (k_b / 2 per rail,
+/// 0.93 of the bounce at b = 0.75 m).
+#[test]
+fn rigid_equivalent_of_the_ring_is_the_pinned_body() {
+    let t = track(32, 3000.0);
+    let e = RigidEquivalent::of(&t);
+    let pinned = crate::rigid::FLEXIBLE_DEFAULT;
+    for (name, a, b) in [
+        ("vertical", e.vertical, pinned.vertical),
+        ("lateral", e.lateral, pinned.lateral),
+        ("roll", e.roll, pinned.roll),
+    ] {
+        for (what, x, y) in [
+            ("stiffness", a.stiffness, b.stiffness),
+            ("resonance", a.resonance_hz, b.resonance_hz),
+            ("loss factor", a.loss_factor, b.loss_factor),
+            ("mass", a.mass, b.mass),
+            ("damping", a.damping, b.damping),
+        ] {
+            assert!((x / y - 1.0).abs() < 0.015, "{name} {what}: {x} vs pinned {y}");
+        }
+    }
+    let d = crate::rigid::TrackData::default();
+    let w = d.winkler(d.pad_kz, d.rail_iy);
+    assert!((e.vertical.stiffness / w.stiffness - 1.0).abs() < 0.10);
+    let p = t.params;
+    let ratio = p.sleeper_size[0].powi(2) / 12.0 / (2.0 * p.rail_half_spacing.powi(2));
+    assert!(ratio < 1.0 && e.roll.stiffness < e.vertical.stiffness);
+    assert!(e.roll.stiffness > 0.8 * e.vertical.stiffness);
 }
