@@ -29,8 +29,9 @@ fn run_from(speed_m_s: f64, duration_s: f64, y0: f64) -> CoachRun {
     r
 }
 
-/// Limit-cycle frequency of ws1.y at 400 km/h (measured).
-const FREQ_400: f64 = 5.850;
+/// Limit-cycle frequency of ws1.y at 400 km/h (measured; 5.850 Hz before the rigid track became
+/// the flexible track's rigid equivalent, issue 13).
+const FREQ_400: f64 = 5.727;
 
 fn series(r: &CoachRun, name: &str) -> Vec<f64> {
     r.coach.table.series(name).unwrap_or_else(|| panic!("no column {name}"))
@@ -61,9 +62,12 @@ fn below_the_critical_speed_a_3_mm_disturbance_decays() {
 
 #[test]
 fn far_above_the_critical_speed_the_leading_wheelset_hunts_into_the_flange() {
-    // The README's 400 km/h limit cycle (h = 1e-4 s, max |ws1.y| over 1.5–2 s): 7.520 mm,
-    // flange to flange, settled after 1 s, so 2 s suffice here. (7.564 mm before the FASTSIM
-    // patches were taken from the interpenetration regions; docs/flange-contact.md.)
+    // The README's 400 km/h limit cycle (h = 1e-4 s, max |ws1.y| over 1.5–2 s): 9.279 mm,
+    // flange to flange, settled after 1 s, so 2 s suffice here. (7.520 mm before the rigid
+    // track became the flexible track's rigid equivalent, issue 13: its lateral stiffness fell
+    // from 45.8 to 13.8 MN/m per rail, so the flange pushes the rail out further; 7.564 mm
+    // before the FASTSIM patches were taken from the interpenetration regions;
+    // docs/flange-contact.md.)
     let r = run(400.0 / 3.6, 2.0);
     let y = series(&r, "ws1.y");
     let n = y.len();
@@ -77,8 +81,8 @@ fn far_above_the_critical_speed_the_leading_wheelset_hunts_into_the_flange() {
         sum.frequency_hz
     );
     assert!(
-        (late - 7.520e-3).abs() < 0.005 * 7.520e-3,
-        "limit cycle {late} m (README 7.520 mm)"
+        (late - 9.279e-3).abs() < 0.005 * 9.279e-3,
+        "limit cycle {late} m (README 9.279 mm)"
     );
     assert!((late - early).abs() < 0.01 * late, "not settled: {early} then {late} m");
     assert!(sum.hunting);

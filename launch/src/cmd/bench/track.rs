@@ -12,7 +12,7 @@ use serde_json::json;
 /// `railcosim bench track [--sleepers N] [--steps N] [--json]`
 #[derive(Debug, Args)]
 pub struct BenchTrackArgs {
-    /// Sleepers on the ring
+    /// Sleepers on the ring (64 or 128: the ring must hold the coach)
     #[arg(long, default_value_t = 128)]
     pub sleepers: usize,
     /// Timed macro steps
