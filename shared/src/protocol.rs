@@ -135,7 +135,9 @@ pub struct RailState {
     pub velocity: [f64; 3],
     /// Angular velocity of the section, inertial, rad/s.
     pub angular_velocity: [f64; 3],
-    /// Longitudinal position of the section along the track (ring-wrapped on a ring track), m.
+    /// Longitudinal position of the section along the track, m: the wheel's nominal place, not
+    /// wrapped (a ring track evaluates it modulo its length; its longitudinal motion is in
+    /// `displacement`).
     pub track_x: f64,
     /// Nominal rail inclination toward the track centre as a slope (1/40 = 0.025).
     pub cant: f64,

@@ -81,7 +81,7 @@ impl Fixture for Flexible {
     /// the ring's statics), and the tare is the static deflection while the steady deflection
     /// under a moving load differs from it by ≈ (v0 / c)² w — for a beam on an elastic
     /// foundation c = (4 k_f EI / m'²)^{1/4} (k_f: rail seat over the spacing, m': rail and
-    /// sleepers per metre; 370 m/s here, (v0/c)² = 2.3 %). Twice both for the dynamics (the
+    /// sleepers per metre; 365 m/s here, (v0/c)² = 2.3 %). Twice both for the dynamics (the
     /// sleeper-passing frequency v0 / a = 93 Hz lies near the first resonance, 82 Hz).
     fn static_wander() -> f64 {
         use railcosim_track::flexible::At;
