@@ -387,14 +387,14 @@ impl TrackModel for FlexibleTrack {
                 })
                 .collect();
             self.time.rest_under(&loads);
-            for i in 0..nw {
+            for (i, q) in q_now.iter().enumerate() {
                 let x = self.x_at(i, n);
                 let (p, _) = self.time.pose(self.wheels[i].rail, x);
                 let w = &mut self.wheels[i];
                 w.pose = Vector6::from_column_slice(&p);
                 w.offset = w.pose;
                 w.rate = Vector6::zeros();
-                w.used = q_now[i];
+                w.used = *q;
             }
             self.tared = true;
         } else {
