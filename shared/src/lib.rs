@@ -6,6 +6,7 @@
 //! - [`participant`]: the participant SDK (ports, handshake, step loop, waiting strategy);
 //! - [`settle`]: the settle phase (static equilibrium before the run over the protocol);
 //! - [`scenario`]: scenario documents with typed, range-checked keys;
+//! - [`cache`]: where computed modes are cached (`$RAILCOSIM_CACHE_DIR`);
 //! - [`coupling`]: shared linear algebra of the explicit coupling;
 //! - [`layout`]: the vehicle's speed and wheelset positions, read once for vehicle and track;
 //! - [`latency`]: HDR latency histograms per hop;
