@@ -27,7 +27,8 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use railcosim_shared::participant::{Ipc, create_node, event, pubsub};
+use railcosim_shared::participant::board::{Board, Word};
+use railcosim_shared::participant::{Ipc, Transport, create_node, event, pubsub};
 use railcosim_shared::role::env;
 use railcosim_shared::*;
 
@@ -64,6 +65,8 @@ pub struct Plan {
     pub env: Vec<(String, String)>,
     /// Most exchanges of the settle phase.
     pub settle_exchanges: u64,
+    /// How the participants wake each other (`run.transport`).
+    pub transport: Transport,
 }
 
 /// Most exchanges the launcher allows the settle phase (the coach needs a few dozen).
@@ -164,7 +167,42 @@ pub fn remove_stale_nodes() -> usize {
     });
     let node_dir = std::path::PathBuf::from(config.global.node_dir().to_string());
     let service_dir = std::path::PathBuf::from(config.global.service_dir().to_string());
-    cleaned + crate::stale::remove_node_remnants(&node_dir, &service_dir, Duration::from_secs(10)).nodes
+    cleaned
+        + crate::stale::remove_node_remnants(&node_dir, &service_dir, Duration::from_secs(10)).nodes
+        + remove_stale_boards()
+}
+
+/// The step board's name of a run of this launcher (the pid names the owner, for
+/// [`remove_stale_boards`]).
+fn board_name(run_id: u64) -> String {
+    format!("/{BOARD_PREFIX}{}-{run_id:016x}", std::process::id())
+}
+
+const BOARD_PREFIX: &str = "railcosim-board-";
+
+/// Removes the step boards in /dev/shm whose launcher is gone (a launcher killed before its
+/// participants were ready; afterwards the name is unlinked already).
+fn remove_stale_boards() -> usize {
+    let Ok(dir) = std::fs::read_dir("/dev/shm") else {
+        return 0;
+    };
+    let mut removed = 0;
+    for entry in dir.flatten() {
+        let name = entry.file_name();
+        let Some(rest) = name.to_str().and_then(|n| n.strip_prefix(BOARD_PREFIX)) else {
+            continue;
+        };
+        let Some(pid) = rest.split('-').next().and_then(|p| p.parse::<i32>().ok()) else {
+            continue;
+        };
+        // SAFETY: signal 0 only checks that the process exists.
+        let alive =
+            unsafe { libc::kill(pid, 0) } == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM);
+        if !alive && Board::remove(&format!("/{}", name.to_string_lossy())) {
+            removed += 1;
+        }
+    }
+    removed
 }
 
 /// Removes the nodes of this run once its processes (`pids`) are reaped. Another launcher may
@@ -209,6 +247,8 @@ struct LauncherPorts {
     contacts: Vec<Subscriber<Ipc, ContactResult, ()>>,
     slices: Vec<Subscriber<Ipc, Distribution, ()>>,
     _bells: Vec<iceoryx2::port::notifier::Notifier<Ipc>>,
+    /// The run's step board and its name, for the transports that use one.
+    board: Option<(Board, String)>,
 }
 
 fn ipc_err<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> anyhow::Error + '_ {
@@ -216,8 +256,14 @@ fn ipc_err<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> anyhow::Error + 
 }
 
 impl LauncherPorts {
-    fn open(run_id: u64, contacts: usize) -> anyhow::Result<Self> {
+    fn open(run_id: u64, contacts: usize, transport: Transport) -> anyhow::Result<Self> {
         let names = RunNames::new(run_id);
+        let board = if transport.uses_board() {
+            let name = board_name(run_id);
+            Some((Board::create(&name, contacts)?, name))
+        } else {
+            None
+        };
         let node = create_node(&format!("railcosim-launcher-{run_id:016x}"))?;
         let status = pubsub::<Status>(&node, &names.status())?
             .subscriber_builder()
@@ -275,7 +321,15 @@ impl LauncherPorts {
             contacts: subs,
             slices,
             _bells: bells,
+            board,
         })
+    }
+
+    /// Removes the board's name (the participants have mapped it once they are Ready).
+    fn unlink_board(&self) {
+        if let Some((b, _)) = &self.board {
+            b.unlink();
+        }
     }
 
     fn send(&self, c: Control) -> anyhow::Result<()> {
@@ -283,11 +337,15 @@ impl LauncherPorts {
         for b in &self._bells {
             let _ = b.notify();
         }
+        if let Some((b, _)) = &self.board {
+            b.ring(Word::States);
+            b.ring(Word::Results);
+        }
         Ok(())
     }
 }
 
-fn spawn(plan: &Plan, role: Role, program: &Program) -> anyhow::Result<Child> {
+fn spawn(plan: &Plan, role: Role, program: &Program, board: Option<&str>) -> anyhow::Result<Child> {
     let logs = plan.run_dir.join("logs");
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
     let log_path = logs.join(format!("{role}.log"));
@@ -306,6 +364,8 @@ fn spawn(plan: &Plan, role: Role, program: &Program) -> anyhow::Result<Child> {
         .env(env::SCENARIO, &plan.scenario_path)
         .env(env::RUN_DIR, &plan.run_dir)
         .env(env::CONTACTS, plan.contacts.to_string())
+        .env(env::TRANSPORT, plan.transport.name())
+        .envs(board.map(|b| (env::BOARD, b)))
         .envs(plan.env.iter().map(|(k, v)| (k.as_str(), v.as_str())))
         .stdin(Stdio::null())
         .stdout(log)
@@ -384,6 +444,9 @@ pub fn run(plan: &Plan, mut progress: impl FnMut(u64)) -> Outcome {
         let _ = p.child.kill();
         p.killed = true;
         p.status = p.child.wait().ok();
+    }
+    if let Some(p) = &ports {
+        p.unlink_board();
     }
     drop(ports);
     let pids: Vec<u32> = parts.iter().map(|p| p.child.id()).collect();
@@ -475,10 +538,11 @@ fn run_inner(
     settle_time: &mut Option<Duration>,
     progress: &mut dyn FnMut(u64),
 ) -> anyhow::Result<()> {
-    let ports = ports_slot.insert(LauncherPorts::open(plan.run_id, plan.contacts)?);
+    let ports = ports_slot.insert(LauncherPorts::open(plan.run_id, plan.contacts, plan.transport)?);
     let ports = &*ports;
+    let board = ports.board.as_ref().map(|(_, name)| name.clone());
     for (role, program) in &plan.programs {
-        let child = spawn(plan, *role, program)?;
+        let child = spawn(plan, *role, program, board.as_deref())?;
         parts.push(Participant {
             role: *role,
             child,
@@ -511,6 +575,8 @@ fn run_inner(
             ));
         }
     }
+
+    ports.unlink_board();
 
     // Phase 2: the settle phase (static equilibrium with the processes that will run).
     let t_settle = Instant::now();

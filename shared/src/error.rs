@@ -27,6 +27,9 @@ pub enum SdkError {
     },
     #[error(transparent)]
     Mismatch(#[from] Mismatch),
+    /// The run's step board (shared memory, `participant::board`) could not be made or used.
+    #[error("step board {name}: {problem}")]
+    Board { name: String, problem: String },
     #[error("the launcher stopped the run")]
     Stopped,
     #[error("timed out after {0:?} waiting for {1}")]

@@ -16,7 +16,14 @@ use crate::error::SdkError;
 pub struct LatencyRecorder {
     role: String,
     hops: Vec<(String, Histogram<u64>)>,
+    counts: Vec<(String, u64)>,
 }
+
+/// Count of a participant's wake-ups during the steps (its voluntary context switches, as the
+/// kernel counts them), written with the histograms ([`LatencyRecorder::count`]).
+pub const WAKE_UPS: &str = "wake-ups";
+/// Count of the waits that the safety net ended (`participant::WAKE_SAFETY_NET`).
+pub const NET_EXPIRIES: &str = "safety-net expiries";
 
 /// Highest value tracked, ns (10 s); larger values are clamped.
 const MAX_NS: u64 = 10_000_000_000;
@@ -30,6 +37,7 @@ impl LatencyRecorder {
         Self {
             role: role.to_string(),
             hops: Vec::new(),
+            counts: Vec::new(),
         }
     }
 
@@ -45,6 +53,14 @@ impl LatencyRecorder {
     pub fn record(&mut self, hop: usize, ns: u64) {
         if let Some((_, h)) = self.hops.get_mut(hop) {
             h.saturating_record(ns.clamp(1, MAX_NS));
+        }
+    }
+
+    /// Sets the count `name` (summed over the processes by [`read_counts`]).
+    pub fn count(&mut self, name: &str, value: u64) {
+        match self.counts.iter_mut().find(|(n, _)| n == name) {
+            Some((_, v)) => *v = value,
+            None => self.counts.push((name.to_string(), value)),
         }
     }
 
@@ -73,6 +89,9 @@ impl LatencyRecorder {
                 text.push_str(&format!("{b:02x}"));
             }
             text.push('\n');
+        }
+        for (name, value) in &self.counts {
+            text.push_str(&format!("{COUNT_TAG}\t{name}\t{value}\n"));
         }
         std::fs::write(&path, text).map_err(io)
     }
@@ -109,6 +128,34 @@ pub fn read_all(run_dir: &Path) -> std::io::Result<BTreeMap<String, Histogram<u6
         }
     }
     Ok(merged)
+}
+
+/// First field of a count line of a `.hist` file (never a histogram's hex).
+const COUNT_TAG: &str = "#count";
+
+/// Reads and sums the counts of all `<run>/latency/*.hist` files by name.
+pub fn read_counts(run_dir: &Path) -> std::io::Result<BTreeMap<String, u64>> {
+    let mut sums = BTreeMap::new();
+    let dir = run_dir.join("latency");
+    if !dir.exists() {
+        return Ok(sums);
+    }
+    for entry in std::fs::read_dir(&dir)? {
+        let path = entry?.path();
+        if path.extension().and_then(|e| e.to_str()) != Some("hist") {
+            continue;
+        }
+        for line in std::fs::read_to_string(&path)?.lines() {
+            let mut f = line.split('\t');
+            if f.next() != Some(COUNT_TAG) {
+                continue;
+            }
+            if let (Some(name), Some(Ok(v))) = (f.next(), f.next().map(str::parse::<u64>)) {
+                *sums.entry(name.to_string()).or_insert(0) += v;
+            }
+        }
+    }
+    Ok(sums)
 }
 
 /// Latency at every half percentile from 0 to 99 % of a histogram: (percentile %, µs).

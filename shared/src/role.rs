@@ -134,6 +134,12 @@ pub mod env {
     pub const CONTACTS: &str = "RAILCOSIM_CONTACTS";
     /// Spin budget before blocking on an event, microseconds.
     pub const SPIN_US: &str = "RAILCOSIM_SPIN_US";
+    /// How participants wake each other (`run.transport`: `iceoryx2`, `iceoryx2-events-once`,
+    /// `iceoryx2-events`; unset: `iceoryx2-events`, what any iceoryx2 program speaks).
+    pub const TRANSPORT: &str = "RAILCOSIM_TRANSPORT";
+    /// POSIX shared-memory name of the run's step board (`participant::board`), for the
+    /// transports that use it.
+    pub const BOARD: &str = "RAILCOSIM_BOARD";
 }
 
 #[cfg(test)]

@@ -402,6 +402,10 @@ pub struct RunConfig {
     pub stall_timeout: f64,
     /// Time allowed for all processes to start and report ready, s.
     pub ready_timeout: f64,
+    /// How the participants wake each other (`participant::wake`), if the scenario names it
+    /// (else the launcher chooses: `iceoryx2`, or `iceoryx2-events` when a role is replaced by
+    /// a command).
+    pub transport: Option<crate::participant::Transport>,
 }
 
 impl RunConfig {
@@ -412,6 +416,16 @@ impl RunConfig {
         let output_interval = s.f64("output_interval", step, Range::Positive, "s")?;
         let stall_timeout = s.f64("stall_timeout", 1.5, Range::Positive, "s")?;
         let ready_timeout = s.f64("ready_timeout", 60.0, Range::Positive, "s")?;
+        let names = crate::participant::Transport::NAMES;
+        let transport = if s.has("transport") {
+            let t = s.choice("transport", names[0], &names)?;
+            Some(
+                t.parse()
+                    .map_err(|e: crate::participant::wake::UnknownTransport| s.error("transport", e.to_string()))?,
+            )
+        } else {
+            None
+        };
         if step > duration {
             return Err(s.error(
                 "step",
@@ -425,6 +439,7 @@ impl RunConfig {
             output_interval,
             stall_timeout,
             ready_timeout,
+            transport,
         })
     }
 

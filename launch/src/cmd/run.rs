@@ -26,6 +26,7 @@ use clap::Args;
 use railcosim_shared::Role;
 use railcosim_shared::latency::{self, Quantiles};
 use railcosim_shared::output::Table;
+use railcosim_shared::participant::Transport;
 
 use crate::procset::{self, Plan, ProcessReport, Program};
 use crate::scenarios::{self, Checked};
@@ -87,6 +88,11 @@ pub struct Summary {
     pub settle: Option<serde_json::Value>,
     pub processes: Vec<ProcessReport>,
     pub latency: BTreeMap<String, Quantiles>,
+    /// How the participants woke each other (`run.transport`).
+    pub transport: String,
+    /// Counts summed over the processes, during the steps: `wake-ups` (voluntary context
+    /// switches), `safety-net expiries` (waits the 1 ms safety net ended).
+    pub counts: BTreeMap<String, u64>,
     /// Model-specific results (e.g. the analytic critical speed), by name.
     pub results: BTreeMap<String, serde_json::Value>,
     /// Latency against percentile per hop (percentile %, µs), for plots.
@@ -248,6 +254,12 @@ pub fn execute(
     let run_dir = run_dir.canonicalize()?;
 
     procset::remove_stale_nodes();
+    // A command in place of a built-in speaks iceoryx2 but maybe not the step board.
+    let transport = checked.run.transport.unwrap_or(if replace.is_empty() {
+        Transport::Futex
+    } else {
+        Transport::Events
+    });
     let run_id: u64 = rand::random::<u64>() | 1;
     let steps = checked.run.steps();
     // Until the run has ended, summary.json says so: a folder whose launcher died shows it.
@@ -274,6 +286,7 @@ pub fn execute(
         stall_timeout: Duration::from_secs_f64(checked.run.stall_timeout),
         env: extra_env,
         settle_exchanges: procset::SETTLE_EXCHANGES,
+        transport,
     };
     let bar = crate::progress::bar(
         steps,
@@ -298,6 +311,7 @@ pub fn execute(
         results,
         latency,
         latency_curves,
+        counts,
         ..
     } = assembled;
     // After a failure: the lowest step the launcher saw reported (it lags the processes by the
@@ -339,6 +353,8 @@ pub fn execute(
         }),
         processes: outcome.processes,
         latency,
+        transport: transport.name().to_string(),
+        counts,
         results,
         latency_curves,
     };
@@ -354,6 +370,7 @@ pub struct Assembled {
     pub results: BTreeMap<String, serde_json::Value>,
     pub latency: BTreeMap<String, Quantiles>,
     pub latency_curves: BTreeMap<String, Vec<(f64, f64)>>,
+    pub counts: BTreeMap<String, u64>,
 }
 
 /// Joins the parts, computes the results, writes `latency.csv` and makes every plot the
@@ -382,6 +399,7 @@ fn assemble(checked: &Checked, run_dir: &Path, keep_parts: bool) -> anyhow::Resu
     if !latency.is_empty() || !run_dir.join("latency.csv").exists() {
         write_latency_csv(&run_dir.join("latency.csv"), &latency)?;
     }
+    let counts = latency::read_counts(run_dir).unwrap_or_default();
     let _ = std::fs::remove_dir_all(run_dir.join("latency"));
     let mut results = model_results;
     if let railcosim_vehicle::config::VehicleConfig::Wickens(p) = &checked.vehicle
@@ -405,6 +423,7 @@ fn assemble(checked: &Checked, run_dir: &Path, keep_parts: bool) -> anyhow::Resu
         results,
         latency,
         latency_curves,
+        counts,
     })
 }
 

@@ -279,6 +279,9 @@ pub(super) fn run_bench_with(
     let merged = latency::read_all(dir.path())
         .with_context(|| format!("reading the histograms in {}", dir.path().display()))
         .with_context(what)?;
+    let counts = latency::read_counts(dir.path())
+        .with_context(|| format!("reading the counts in {}", dir.path().display()))
+        .with_context(what)?;
     let mut hops = BTreeMap::new();
     let mut curves = BTreeMap::new();
     for name in HOPS {
@@ -289,5 +292,5 @@ pub(super) fn run_bench_with(
         hops.insert(name.to_string(), Quantiles::of(h));
         curves.insert(name.to_string(), latency::quantile_curve(h));
     }
-    Ok(SocketBenchReport { hops, curves })
+    Ok(SocketBenchReport { hops, counts, curves })
 }

@@ -119,6 +119,8 @@ impl std::fmt::Display for Transport {
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct SocketBenchReport {
     pub hops: BTreeMap<String, Quantiles>,
+    /// Counts summed over the peers (`wake-ups`: voluntary context switches during the steps).
+    pub counts: BTreeMap<String, u64>,
     /// Latency against percentile per hop (percentile %, µs), for plots.
     #[serde(skip)]
     pub curves: BTreeMap<String, Vec<(f64, f64)>>,

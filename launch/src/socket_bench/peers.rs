@@ -6,7 +6,8 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context as _, bail};
-use railcosim_shared::latency::LatencyRecorder;
+use railcosim_shared::latency::{LatencyRecorder, WAKE_UPS};
+use railcosim_shared::participant::board::voluntary_switches;
 use railcosim_shared::{ContactResult, RailStates, Role, WheelStates, monotonic_ns};
 
 use super::*;
@@ -74,6 +75,7 @@ pub(super) fn run_server(args: &PeerArgs) -> anyhow::Result<()> {
         count: k as u32,
         ..Default::default()
     };
+    let switches = voluntary_switches();
     for n in 0..args.steps {
         let t_sent = monotonic_ns();
         for (i, c) in conns.iter_mut().enumerate() {
@@ -116,6 +118,7 @@ pub(super) fn run_server(args: &PeerArgs) -> anyhow::Result<()> {
             rec.record(h, monotonic_ns().saturating_sub(t_sent));
         }
     }
+    rec.count(WAKE_UPS, voluntary_switches().saturating_sub(switches));
     rec.write(&args.out)?;
     Ok(())
 }
@@ -160,6 +163,7 @@ pub(super) fn run_contact(args: &PeerArgs, i: u8) -> anyhow::Result<()> {
         ..Default::default()
     };
     let w = i as usize;
+    let switches = voluntary_switches();
     for n in 0..args.steps {
         let mut waiting = [true, true];
         while waiting.iter().any(|&x| x) {
@@ -193,6 +197,7 @@ pub(super) fn run_contact(args: &PeerArgs, i: u8) -> anyhow::Result<()> {
                 .with_context(|| format!("sending the result of step {n} to the {peer}"))?;
         }
     }
+    rec.count(WAKE_UPS, voluntary_switches().saturating_sub(switches));
     rec.write(&args.out)?;
     Ok(())
 }

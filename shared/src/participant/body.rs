@@ -11,6 +11,7 @@ use super::link::*;
 use super::ports::*;
 use super::settle::settle_vehicle;
 use super::traits::*;
+use super::wake::Published;
 use crate::error::{Mismatch, SdkError};
 use crate::protocol::*;
 use crate::role::RunNames;
@@ -39,6 +40,8 @@ trait Body {
     type Msg: std::fmt::Debug + ZeroCopySend + Copy + 'static;
     /// What the role publishes, for error messages ("wheel", "rail").
     const WHAT: &'static str;
+    /// The role's slot on the step board (vehicle 0, track 1).
+    const SLOT: usize;
     /// Latency hop of the results arriving, and of the role's own compute.
     const RESULT_HOP: &'static str;
     const COMPUTE_HOP: &'static str;
@@ -67,12 +70,12 @@ struct Exchange<'a, T: std::fmt::Debug + ZeroCopySend + 'static> {
 }
 
 impl<T: std::fmt::Debug + ZeroCopySend + Copy + 'static> Exchange<'_, T> {
-    /// Sends the message and rings the contacts.
-    fn publish(&mut self, what: &str) -> Result<(), SdkError> {
+    /// Sends the message of `step` and rings the contacts if that completes their states.
+    fn publish(&mut self, what: &str, slot: usize, step: u64) -> Result<(), SdkError> {
         self.publisher
             .send_copy(self.msg)
             .map_err(ipc(what))
-            .and_then(|_| self.link.ring())
+            .and_then(|_| self.link.announce(Published::States { slot, step }))
     }
 }
 
@@ -112,11 +115,12 @@ fn run_body<B: Body>(ctx: Context, body: &mut B) -> Result<(), SdkError> {
     }
     let steps = x.link.steps;
     let send = format!("{} send", B::WHAT);
+    x.link.begin_counting();
     let stepped = (|| -> Result<(), SdkError> {
         for n in 0..steps {
             body.fill(&mut x.msg, n_contacts, header(role, run_id, n));
             let t_sent = monotonic_ns();
-            let r = x.publish(&send);
+            let r = x.publish(&send, B::SLOT, n);
             report(x.link, n, r)?;
             let r = receive_results(x.link, x.subs, &mut x.results, &mut x.got, n);
             report(x.link, n, r)?;
@@ -149,6 +153,7 @@ struct VehicleBody<'a, M: VehicleModel + ?Sized>(&'a mut M);
 impl<M: VehicleModel + ?Sized> Body for VehicleBody<'_, M> {
     type Msg = WheelStates;
     const WHAT: &'static str = "wheel";
+    const SLOT: usize = 0;
     const RESULT_HOP: &'static str = "contact→vehicle";
     const COMPUTE_HOP: &'static str = "vehicle compute";
     const EXCHANGE_HOP: Option<&'static str> = Some("step exchange");
@@ -198,6 +203,7 @@ struct TrackBody<'a, M: TrackModel + ?Sized>(&'a mut M);
 impl<M: TrackModel + ?Sized> Body for TrackBody<'_, M> {
     type Msg = RailStates;
     const WHAT: &'static str = "rail";
+    const SLOT: usize = 1;
     const RESULT_HOP: &'static str = "contact→track";
     const COMPUTE_HOP: &'static str = "track compute";
     const EXCHANGE_HOP: Option<&'static str> = None;
@@ -242,7 +248,7 @@ impl<M: TrackModel + ?Sized> Body for TrackBody<'_, M> {
         for k in 0.. {
             let step = SETTLE_STEP_BASE + k;
             self.fill(&mut x.msg, n_contacts, header(role, run_id, step));
-            x.publish("rail send")?;
+            x.publish("rail send", Self::SLOT, step)?;
             if receive_results_or_start(x.link, x.subs, &mut x.results, &mut x.got, step)? {
                 break;
             }

@@ -6,6 +6,7 @@ use iceoryx2::port::update_connections::UpdateConnections;
 use super::link::*;
 use super::ports::*;
 use super::traits::*;
+use super::wake::Published;
 use crate::error::SdkError;
 use crate::protocol::*;
 use crate::role::{Role, env};
@@ -82,6 +83,7 @@ pub(crate) fn run_contact_steps<M: ContactModel + ?Sized>(ctx: Context, model: &
         report(c.link, 0, r)?;
     }
     let steps = c.link.steps;
+    c.link.begin_counting();
     let stepped = (|| -> Result<(), SdkError> {
         for n in 0..steps {
             let r = c.take_both(n, false);
@@ -168,7 +170,7 @@ impl ContactPorts<'_> {
             .map_err(SdkError::model)
     }
 
-    /// Publishes the result of `step` and rings vehicle and track.
+    /// Publishes the result of `step` and rings vehicle and track if it completes the set.
     fn publish(&mut self, mut result: ContactResult, step: u64) -> Result<(), SdkError> {
         let i = self.contact;
         result.header = header(self.link.ctx.role, self.link.ctx.run_id, step);
@@ -177,6 +179,6 @@ impl ContactPorts<'_> {
         self.publisher
             .send_copy(result)
             .map_err(ipc("contact send"))
-            .and_then(|_| self.link.ring())
+            .and_then(|_| self.link.announce(Published::Result))
     }
 }

@@ -11,8 +11,10 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 
+use super::board::{Board, Waited, Word, voluntary_switches};
 use super::ports::*;
 use super::traits::ModelError;
+use super::wake::{Published, Transport};
 use crate::error::{Mismatch, SdkError};
 use crate::latency::LatencyRecorder;
 use crate::protocol::*;
@@ -26,6 +28,10 @@ pub struct Context {
     pub run_dir: PathBuf,
     pub contacts: usize,
     pub spin: Duration,
+    /// How participants wake each other (`run.transport`).
+    pub transport: Transport,
+    /// The step board's shared-memory name, for the transports that use one.
+    pub board: Option<String>,
 }
 
 impl Context {
@@ -71,6 +77,20 @@ impl Context {
             })?,
             Err(_) => DEFAULT_SPIN_US,
         };
+        let transport = match std::env::var(env::TRANSPORT) {
+            Ok(s) => s.parse::<Transport>().map_err(|e| SdkError::Env {
+                var: env::TRANSPORT,
+                problem: e.to_string(),
+            })?,
+            Err(_) => Transport::Events,
+        };
+        let board = std::env::var(env::BOARD).ok();
+        if transport.uses_board() && board.is_none() {
+            return Err(SdkError::Env {
+                var: env::BOARD,
+                problem: format!("not set, but transport {transport} needs the run's step board"),
+            });
+        }
         Ok(Self {
             run_id,
             role,
@@ -78,6 +98,8 @@ impl Context {
             run_dir: var(env::RUN_DIR)?.into(),
             contacts,
             spin: Duration::from_micros(spin_us),
+            transport,
+            board,
         })
     }
 }
@@ -92,6 +114,13 @@ pub struct Link {
     pub(crate) launcher_bell: Notifier<Ipc>,
     pub(crate) listener: Listener<Ipc>,
     pub(crate) bells: Vec<Notifier<Ipc>>,
+    /// The run's step board (transports that use one).
+    pub(crate) board: Option<Board>,
+    /// The board word this role sleeps on.
+    pub(crate) word: Word,
+    /// Voluntary context switches when the steps began, and waits the safety net ended.
+    pub(crate) switches_at_start: u64,
+    pub(crate) net_expiries: u64,
     pub latency: LatencyRecorder,
     /// Steps to run, from the launcher's Start.
     pub steps: u64,
@@ -131,6 +160,20 @@ impl Link {
             .create()
             .map_err(ipc("wake listener"))?;
         let role = ctx.role;
+        let board = match (&ctx.board, ctx.transport.uses_board()) {
+            (Some(name), true) => Some(Board::open(name, ctx.contacts)?),
+            (None, true) => {
+                return Err(SdkError::Env {
+                    var: env::BOARD,
+                    problem: format!("not set, but transport {} needs the run's step board", ctx.transport),
+                });
+            }
+            _ => None,
+        };
+        let word = match role {
+            Role::Contact(_) => Word::States,
+            _ => Word::Results,
+        };
         let link = Self {
             ctx,
             names,
@@ -140,6 +183,10 @@ impl Link {
             launcher_bell,
             listener,
             bells: Vec::new(),
+            board,
+            word,
+            switches_at_start: 0,
+            net_expiries: 0,
             latency: LatencyRecorder::new(&role.to_string()),
             steps: 0,
             pending: None,
@@ -164,8 +211,11 @@ impl Link {
         Ok(())
     }
 
-    /// Adds a notifier for the wake-up event of `role`.
+    /// Adds a notifier for the wake-up event of `role` (transports that ring events).
     pub(crate) fn add_bell(&mut self, role: Role) -> Result<(), SdkError> {
+        if !self.ctx.transport.uses_events() {
+            return Ok(());
+        }
         let n = event(&self.node, &self.names.wake(role))?
             .notifier_builder()
             .create()
@@ -174,11 +224,66 @@ impl Link {
         Ok(())
     }
 
-    pub(crate) fn ring(&self) -> Result<(), SdkError> {
-        for bell in &self.bells {
-            bell.notify().map_err(ipc("notify"))?;
+    /// After a publication: rings the receivers if this one completed their set (every time
+    /// with `iceoryx2-events`), on the run's wake mechanism (`participant::wake`).
+    pub(crate) fn announce(&self, p: Published) -> Result<(), SdkError> {
+        let ring = match (&self.board, p) {
+            (Some(b), Published::States { slot, step }) => b.states_published(slot, step),
+            (Some(b), Published::Result) => b.result_published(),
+            (None, _) => true,
+        };
+        if !ring {
+            return Ok(());
+        }
+        match &self.board {
+            Some(b) if !self.ctx.transport.uses_events() => b.ring(match p {
+                Published::States { .. } => Word::States,
+                Published::Result => Word::Results,
+            }),
+            _ => {
+                for bell in &self.bells {
+                    bell.notify().map_err(ipc("notify"))?;
+                }
+            }
         }
         Ok(())
+    }
+
+    /// What this role's futex word holds now (read before looking at the subscribers).
+    fn seen(&self) -> u32 {
+        match &self.board {
+            Some(b) if !self.ctx.transport.uses_events() => b.seen(self.word),
+            _ => 0,
+        }
+    }
+
+    /// Sleeps until rung or `timeout` (the board's futex word, or the iceoryx2 event).
+    /// Returns whether the timeout ended the sleep.
+    fn block(&mut self, seen: u32, timeout: Duration) -> Result<bool, SdkError> {
+        match &self.board {
+            Some(b) if !self.ctx.transport.uses_events() => Ok(b.wait(self.word, seen, timeout) == Waited::TimedOut),
+            _ => {
+                let mut rung = false;
+                self.listener
+                    .timed_wait(|_| rung = true, timeout)
+                    .map_err(ipc("wait"))?;
+                Ok(!rung)
+            }
+        }
+    }
+
+    /// Starts counting this role's wake-ups (voluntary context switches) and safety-net
+    /// expiries, at the first step.
+    pub(crate) fn begin_counting(&mut self) {
+        self.net_expiries = 0;
+        self.switches_at_start = voluntary_switches();
+    }
+
+    /// Records the counts since [`Link::begin_counting`] with the latency histograms.
+    pub(crate) fn end_counting(&mut self) {
+        let wakes = voluntary_switches().saturating_sub(self.switches_at_start);
+        self.latency.count(crate::latency::WAKE_UPS, wakes);
+        self.latency.count(crate::latency::NET_EXPIRIES, self.net_expiries);
     }
 
     /// Reports Ready and waits for the launcher's first command: Settle (the settle phase,
@@ -193,6 +298,7 @@ impl Link {
     pub(crate) fn next_command(&mut self, ports: &[&dyn UpdateConnections]) -> Result<Phase, SdkError> {
         let deadline = Instant::now() + Duration::from_secs(600);
         loop {
+            let seen = self.seen();
             if self.stop_requested()? {
                 return Err(SdkError::Stopped);
             }
@@ -212,9 +318,7 @@ impl Link {
                     "the launcher's start".into(),
                 ));
             }
-            self.listener
-                .timed_wait(|_| {}, Duration::from_millis(50))
-                .map_err(ipc("wait"))?;
+            self.block(seen, Duration::from_millis(50))?;
         }
     }
 
@@ -266,6 +370,7 @@ impl Link {
         }
         let t0 = Instant::now();
         loop {
+            let seen = self.seen();
             if ready(self)? {
                 return Ok(());
             }
@@ -273,16 +378,19 @@ impl Link {
                 std::hint::spin_loop();
                 continue;
             }
-            // Block on the wake-up event, but never longer than WAKE_SAFETY_NET: iceoryx2
-            // 0.10 can lose a wake-up when two notifiers ring one listener at nearly the same
+            // Block on the wake-up, but never longer than WAKE_SAFETY_NET: iceoryx2 0.10's
+            // event can lose a wake-up when two notifiers ring one listener at nearly the same
             // instant (the second notifier sees the state NOTIFIED left by the first, after
             // the listener had already drained the first datagram, and sends none), which
-            // left a contact process asleep for good under CI load. The timeout bounds such a
-            // loss to one extra millisecond. The launcher rings every participant's event
-            // when it sends Stop, and a participant dies with its launcher (PR_SET_PDEATHSIG).
-            // Notifications left over from an earlier step only cause one extra look at the
-            // subscribers.
-            self.listener.timed_wait(|_| {}, WAKE_SAFETY_NET).map_err(ipc("wait"))?;
+            // left a contact process asleep for good under CI load. The board's futex word
+            // loses none (`board` module docs), but a participant that does not ring (a
+            // program that ignores the board) is then still seen within the net. The
+            // launcher rings every participant when it sends Stop, and a participant dies
+            // with its launcher (PR_SET_PDEATHSIG). A ring left over from an earlier step
+            // only causes one extra look at the subscribers.
+            if self.block(seen, WAKE_SAFETY_NET)? {
+                self.net_expiries += 1;
+            }
             if self.stop_requested()? {
                 return Err(SdkError::Stopped);
             }
@@ -295,12 +403,11 @@ impl Link {
         self.send_status(StatusKind::Done, step, "")?;
         let deadline = Instant::now() + Duration::from_secs(5);
         while Instant::now() < deadline {
+            let seen = self.seen();
             if self.stop_requested()? {
                 break;
             }
-            self.listener
-                .timed_wait(|_| {}, Duration::from_millis(20))
-                .map_err(ipc("wait"))?;
+            self.block(seen, Duration::from_millis(20))?;
         }
         Ok(())
     }
@@ -347,6 +454,7 @@ pub(crate) fn conclude(
     stepped: Result<(), SdkError>,
     finish: impl FnOnce() -> Result<(), ModelError>,
 ) -> Result<(), SdkError> {
+    link.end_counting();
     let finished = finish().map_err(SdkError::model);
     let latency = link.latency.write(&link.ctx.run_dir);
     stepped?;
@@ -392,6 +500,8 @@ mod tests {
             run_dir: std::env::temp_dir(),
             contacts: 1,
             spin: Duration::ZERO,
+            transport: Transport::Events,
+            board: None,
         };
         let mut link = Link::open(ctx).expect("link");
         let ready = Arc::new(AtomicBool::new(false));

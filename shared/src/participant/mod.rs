@@ -29,10 +29,12 @@
 //! the protocol), [`in_process`] (the same phases in one process).
 
 pub mod binary_contract;
+pub mod board;
 pub mod in_process;
 pub mod link;
 pub mod ports;
 pub mod traits;
+pub mod wake;
 
 mod body;
 mod contact;
@@ -45,3 +47,4 @@ pub use in_process::{InProcessError, run_in_process, settle_in_process, step_in_
 pub use link::{Context, Link, version_requested};
 pub use ports::{DEFAULT_SPIN_US, Ipc, WAKE_SAFETY_NET, create_node, event, limits, pubsub};
 pub use traits::{ContactModel, ModelError, TrackModel, VehicleModel};
+pub use wake::Transport;

@@ -5,6 +5,7 @@ use iceoryx2::port::publisher::Publisher;
 use super::link::*;
 use super::ports::*;
 use super::traits::*;
+use super::wake::Published;
 use crate::error::SdkError;
 use crate::protocol::*;
 use crate::settle::{ContactOracle, OracleError};
@@ -44,7 +45,7 @@ impl ContactOracle for RemoteOracle<'_> {
             .publisher
             .send_copy(self.msg)
             .map_err(ipc("wheel send"))
-            .and_then(|_| self.link.ring())
+            .and_then(|_| self.link.announce(Published::States { slot: 0, step }))
             .and_then(|_| receive_results(self.link, self.subs, &mut results[..n], &mut self.got[..n], step));
         r.map_err(|e| {
             self.failure = Some(e);
