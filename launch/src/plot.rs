@@ -176,6 +176,8 @@ pub struct Chart {
     pub series: Vec<Series>,
     /// Same scale on both axes (profile overlays).
     pub equal_aspect: bool,
+    /// Logarithmic x and y axes (every value must be > 0; others are left out).
+    pub log_axes: bool,
     /// Pixels.
     pub size: (u32, u32),
 }
@@ -188,8 +190,15 @@ impl Chart {
             y_label: y_label.into(),
             series: Vec::new(),
             equal_aspect: false,
+            log_axes: false,
             size: (900, 600),
         }
+    }
+
+    /// The same chart with logarithmic axes.
+    pub fn log_log(mut self) -> Chart {
+        self.log_axes = true;
+        self
     }
     pub fn with(mut self, s: Series) -> Chart {
         self.series.push(s);
@@ -359,9 +368,33 @@ fn draw_chart<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, chart: &Chart) -
     root.present().map_err(err)
 }
 
+/// A value of a logarithmic axis (drawn at its log10) as a label, 3 significant digits.
+fn power_label(v: f64) -> String {
+    let x = 10f64.powf(v);
+    if !(1e-3..1e5).contains(&x) {
+        return format!("{x:.1e}");
+    }
+    let decimals = (2 - x.log10().floor() as i32).max(0) as usize;
+    format!("{x:.decimals$}")
+}
+
 fn draw_chart_into<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> anyhow::Result<()> {
-    let (x0, x1, y0, y1) =
-        bounds(chart.series.iter().flat_map(|s| s.points.iter().copied())).unwrap_or((0.0, 1.0, 0.0, 1.0));
+    // Log axes: every point is drawn at its log10 and labelled with its value.
+    let place = |p: (f64, f64)| {
+        if chart.log_axes {
+            (p.0.log10(), p.1.log10())
+        } else {
+            p
+        }
+    };
+    let (x0, x1, y0, y1) = bounds(
+        chart
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().copied().map(place))
+            .filter(|p| p.0.is_finite() && p.1.is_finite()),
+    )
+    .unwrap_or((0.0, 1.0, 0.0, 1.0));
     let (mut x0, mut x1) = pad(x0, x1);
     let (mut y0, mut y1) = pad(y0, y1);
     if chart.equal_aspect {
@@ -388,8 +421,14 @@ fn draw_chart_into<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Ch
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(err)?;
     let (fx, fy) = (AxisFormat::new(x0, x1, MAX_TICKS), AxisFormat::new(y0, y1, MAX_TICKS));
-    let (xt, yt) = (fx.title(&chart.x_label), fy.title(&chart.y_label));
-    let (xf, yf) = (|v: &f64| fx.label(*v), |v: &f64| fy.label(*v));
+    let (xt, yt) = if chart.log_axes {
+        (chart.x_label.clone(), chart.y_label.clone())
+    } else {
+        (fx.title(&chart.x_label), fy.title(&chart.y_label))
+    };
+    let log = chart.log_axes;
+    let xf = |v: &f64| if log { power_label(*v) } else { fx.label(*v) };
+    let yf = |v: &f64| if log { power_label(*v) } else { fy.label(*v) };
     cc.configure_mesh()
         .x_labels(MAX_TICKS)
         .y_labels(MAX_TICKS)
@@ -408,6 +447,7 @@ fn draw_chart_into<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Ch
             .points
             .iter()
             .copied()
+            .map(place)
             .filter(|p| p.0.is_finite() && p.1.is_finite())
             .collect();
         let style = ShapeStyle {

@@ -58,6 +58,7 @@ impl Listener {
                 let a = loopback_addr(addr)?;
                 Listener::Tcp(TcpListener::bind(a).with_context(|| format!("listening on {a}"))?)
             }
+            t => bail!("transport {t} has no sockets"),
         })
     }
 
@@ -107,6 +108,7 @@ pub(super) fn connect(transport: Transport, addr: &str) -> anyhow::Result<Conn> 
             s.set_nodelay(true)?;
             Box::new(s)
         }
+        t => bail!("transport {t} has no sockets"),
     };
     conn.set_timeouts(IO_TIMEOUT)?;
     Ok(conn)

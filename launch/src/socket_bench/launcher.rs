@@ -61,6 +61,15 @@ impl Drop for BenchDir {
     }
 }
 
+/// The bench's step board, its name removed when the bench ends.
+struct UnlinkOnDrop(railcosim_shared::participant::board::Board);
+
+impl Drop for UnlinkOnDrop {
+    fn drop(&mut self) {
+        self.0.unlink();
+    }
+}
+
 pub(super) struct Peer {
     pub(super) role: Role,
     pub(super) child: Child,
@@ -214,6 +223,7 @@ pub(super) fn peer_args(
     addrs: &[&str],
     steps: u64,
     contacts: usize,
+    payload: usize,
     out: &str,
 ) -> Vec<String> {
     let mut args = vec![
@@ -231,6 +241,8 @@ pub(super) fn peer_args(
         steps.to_string(),
         "--contacts".to_string(),
         contacts.to_string(),
+        "--payload".to_string(),
+        payload.to_string(),
         "--out".to_string(),
         out.to_string(),
     ]);
@@ -239,10 +251,23 @@ pub(super) fn peer_args(
 
 /// [`run_socket_bench`] with the parent of the bench directory and the command that starts a
 /// peer given its role and arguments (the tests start the test binary itself).
+#[cfg(test)]
 pub(super) fn run_bench_with(
     transport: Transport,
     steps: u64,
     contacts: usize,
+    base: &Path,
+    command: &dyn Fn(Role, &[String]) -> Command,
+) -> anyhow::Result<SocketBenchReport> {
+    run_bench_payload(transport, steps, contacts, 0, base, command)
+}
+
+/// [`run_bench_with`] with messages of `payload` bytes.
+pub(super) fn run_bench_payload(
+    transport: Transport,
+    steps: u64,
+    contacts: usize,
+    payload: usize,
     base: &Path,
     command: &dyn Fn(Role, &[String]) -> Command,
 ) -> anyhow::Result<SocketBenchReport> {
@@ -254,13 +279,28 @@ pub(super) fn run_bench_with(
     let out = dir.str()?;
     let timeout = RUN_BASE_TIMEOUT + STEP_ALLOWANCE * u32::try_from(steps).unwrap_or(u32::MAX);
     let deadline = Instant::now() + timeout;
+    // The step board of the shared-memory transports, named by the launcher, unlinked when
+    // the bench ends (dropped after the peers are reaped).
+    let board = if transport.uses_board() {
+        static BOARDS: AtomicU32 = AtomicU32::new(0);
+        let name = format!(
+            "/railcosim-bench-{}-{}",
+            std::process::id(),
+            BOARDS.fetch_add(1, Ordering::Relaxed)
+        );
+        let b = railcosim_shared::participant::board::Board::create(&name, contacts).with_context(what)?;
+        Some((UnlinkOnDrop(b), name))
+    } else {
+        None
+    };
     let run = |peers: &mut Peers| -> anyhow::Result<()> {
         for role in [Role::Vehicle, Role::Track] {
-            let bind = match transport {
-                Transport::Uds => dir.path().join(format!("{role}.sock")).display().to_string(),
-                Transport::Tcp => "127.0.0.1:0".to_string(),
+            let bind = match (&board, transport) {
+                (Some((_, name)), _) => name.clone(),
+                (None, Transport::Uds) => dir.path().join(format!("{role}.sock")).display().to_string(),
+                (None, _) => "127.0.0.1:0".to_string(),
             };
-            let args = peer_args(transport, role, &[&bind], steps, contacts, out);
+            let args = peer_args(transport, role, &[&bind], steps, contacts, payload, out);
             peers.spawn(role, command(role, &args), dir.path())?;
         }
         let listen_deadline = Instant::now() + LISTEN_TIMEOUT;
@@ -268,13 +308,14 @@ pub(super) fn run_bench_with(
         let track = peers.wait_for_addr(dir.path(), Role::Track, listen_deadline)?;
         for i in 0..contacts as u8 {
             let role = Role::Contact(i);
-            let args = peer_args(transport, role, &[&vehicle, &track], steps, contacts, out);
+            let args = peer_args(transport, role, &[&vehicle, &track], steps, contacts, payload, out);
             peers.spawn(role, command(role, &args), dir.path())?;
         }
         peers.wait_all(deadline, timeout)
     };
     run(&mut peers).with_context(what)?;
     drop(peers);
+    drop(board);
 
     let merged = latency::read_all(dir.path())
         .with_context(|| format!("reading the histograms in {}", dir.path().display()))

@@ -49,6 +49,7 @@ use railcosim_shared::{MAX_WHEELS, Role};
 mod connection;
 mod launcher;
 mod peers;
+mod shm;
 mod wire;
 
 use connection::*;
@@ -89,7 +90,7 @@ const ACK: u8 = b'A';
 /// Byte a contact sends to both servers once both acknowledged.
 const READY: u8 = b'R';
 
-/// The socket transport of a bench run.
+/// The transport of a bench run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Transport {
@@ -97,6 +98,11 @@ pub enum Transport {
     Uds,
     /// TCP over the loopback interface, 127.0.0.1 only.
     Tcp,
+    /// The wake pattern alone on the step board's futex words, no message at all (the floor).
+    Floor,
+    /// iceoryx2 byte-slice messages of `--payload` bytes woken through the step board, as the
+    /// participants of a run (`shm` module).
+    Iceoryx2,
 }
 
 impl Transport {
@@ -104,7 +110,14 @@ impl Transport {
         match self {
             Transport::Uds => "uds",
             Transport::Tcp => "tcp",
+            Transport::Floor => "floor",
+            Transport::Iceoryx2 => "iceoryx2",
         }
+    }
+
+    /// Whether the peers meet on a step board (no sockets).
+    pub fn uses_board(self) -> bool {
+        matches!(self, Transport::Floor | Transport::Iceoryx2)
     }
 }
 
@@ -139,13 +152,26 @@ pub struct SocketBenchReport {
 /// let uds = run_socket_bench(&exe, Transport::Uds, 2000, 8)?;
 /// let p99 = uds.hops[STEP_EXCHANGE].p99_ns;
 /// ```
+#[cfg(test)]
 pub fn run_socket_bench(
     exe: &Path,
     transport: Transport,
     steps: u64,
     contacts: usize,
 ) -> anyhow::Result<SocketBenchReport> {
-    run_bench_with(transport, steps, contacts, &std::env::temp_dir(), &|_role, args| {
+    run_peer_bench(exe, transport, steps, contacts, 0)
+}
+
+/// As [`run_socket_bench`] for any [`Transport`], with every message `payload` bytes long
+/// (0: the protocol's own messages; the floor carries none).
+pub fn run_peer_bench(
+    exe: &Path,
+    transport: Transport,
+    steps: u64,
+    contacts: usize,
+    payload: usize,
+) -> anyhow::Result<SocketBenchReport> {
+    run_bench_payload(transport, steps, contacts, payload, &std::env::temp_dir(), &|_role, args| {
         let mut command = Command::new(exe);
         command.arg(PEER_SUBCOMMAND).args(args);
         command
@@ -170,6 +196,9 @@ pub struct PeerArgs {
     /// Number of contact processes.
     #[arg(long)]
     pub contacts: usize,
+    /// Bytes of every message (a header, then padding); 0: the protocol's own messages.
+    #[arg(long, default_value_t = 0)]
+    pub payload: usize,
     /// Bench directory: the peer writes its histograms to DIR/latency/ROLE.hist and, as a
     /// server, the address it listens on to DIR/ROLE.addr.
     #[arg(long, value_name = "DIR")]
@@ -181,10 +210,21 @@ pub fn peer_main(args: &PeerArgs) -> anyhow::Result<()> {
     crate::supervise::die_with_parent();
     let what = format!("socket peer {} ({})", args.role, args.transport);
     check_size(args.steps, args.contacts).with_context(|| what.clone())?;
-    match args.role {
-        Role::Vehicle | Role::Track => run_server(args),
-        Role::Contact(i) if (i as usize) < args.contacts => run_contact(args, i),
-        Role::Contact(_) => Err(anyhow!("the bench has only {} contacts", args.contacts)),
+    if args.payload != 0 && args.payload < size_of::<railcosim_shared::Header>() {
+        bail!(
+            "--payload {} is shorter than a message header ({} bytes)",
+            args.payload,
+            size_of::<railcosim_shared::Header>()
+        );
+    }
+    match (args.role, args.transport.uses_board()) {
+        (Role::Contact(i), _) if (i as usize) >= args.contacts => {
+            Err(anyhow!("the bench has only {} contacts", args.contacts))
+        }
+        (Role::Vehicle | Role::Track, false) => run_server(args),
+        (Role::Contact(i), false) => run_contact(args, i),
+        (Role::Vehicle | Role::Track, true) => shm::run_body(args),
+        (Role::Contact(i), true) => shm::run_contact(args, i),
     }
     .with_context(|| what)
 }

@@ -1,6 +1,6 @@
 //! The peers of the socket bench: vehicle, track and contact, each in its own process.
 
-use std::io::Write;
+use std::io::{Read, Write};
 use std::os::fd::RawFd;
 use std::path::Path;
 use std::time::Instant;
@@ -76,10 +76,18 @@ pub(super) fn run_server(args: &PeerArgs) -> anyhow::Result<()> {
         ..Default::default()
     };
     let switches = voluntary_switches();
+    // --payload: every message is a frame of that many bytes (a header, then padding).
+    let mut frame = vec![0u8; args.payload];
+    let mut incoming = vec![0u8; args.payload];
     for n in 0..args.steps {
         let t_sent = monotonic_ns();
         for (i, c) in conns.iter_mut().enumerate() {
-            let bytes = if vehicle {
+            let bytes = if !frame.is_empty() {
+                let mut h = step_header(role, n);
+                h.send_time_ns = monotonic_ns();
+                put_header(&mut frame, &h);
+                &frame[..]
+            } else if vehicle {
                 wheels.header = step_header(role, n);
                 wheels.header.send_time_ns = monotonic_ns();
                 bytes_of(&wheels)
@@ -99,17 +107,25 @@ pub(super) fn run_server(args: &PeerArgs) -> anyhow::Result<()> {
                 .with_context(|| format!("waiting for the results of step {n}"))?;
             for &i in ready {
                 let from = Role::Contact(i as u8);
-                let result: ContactResult =
-                    read_pod(&mut conns[i]).with_context(|| format!("receiving step {n} from {from}"))?;
-                let now = monotonic_ns();
-                check_header(&result.header, from, n)?;
-                rec.record(from_contact, now.saturating_sub(result.header.send_time_ns));
-                // Null model: apply nothing, just keep the state moving so nothing is constant.
-                if vehicle {
-                    wheels.wheels[i].origin[1] = result.force[1];
+                let header = if incoming.is_empty() {
+                    let result: ContactResult =
+                        read_pod(&mut conns[i]).with_context(|| format!("receiving step {n} from {from}"))?;
+                    // Null model: apply nothing, just keep the state moving so nothing is constant.
+                    if vehicle {
+                        wheels.wheels[i].origin[1] = result.force[1];
+                    } else {
+                        rails.rails[i].track_x = result.reference_point[0];
+                    }
+                    result.header
                 } else {
-                    rails.rails[i].track_x = result.reference_point[0];
-                }
+                    conns[i]
+                        .read_exact(&mut incoming)
+                        .with_context(|| format!("receiving step {n} from {from}"))?;
+                    header_of(&incoming)?
+                };
+                let now = monotonic_ns();
+                check_header(&header, from, n)?;
+                rec.record(from_contact, now.saturating_sub(header.send_time_ns));
                 waiting[i] = false;
                 left -= 1;
             }
@@ -163,6 +179,8 @@ pub(super) fn run_contact(args: &PeerArgs, i: u8) -> anyhow::Result<()> {
         ..Default::default()
     };
     let w = i as usize;
+    let mut frame = vec![0u8; args.payload];
+    let mut incoming = vec![0u8; args.payload];
     let switches = voluntary_switches();
     for n in 0..args.steps {
         let mut waiting = [true, true];
@@ -172,7 +190,12 @@ pub(super) fn run_contact(args: &PeerArgs, i: u8) -> anyhow::Result<()> {
                 .with_context(|| format!("waiting for the states of step {n}"))?;
             for &j in ready {
                 let from = PEERS[j];
-                let header = if j == 0 {
+                let header = if !incoming.is_empty() {
+                    conns[j]
+                        .read_exact(&mut incoming)
+                        .with_context(|| format!("receiving step {n} from the {from}"))?;
+                    header_of(&incoming)?
+                } else if j == 0 {
                     wheels = read_pod(&mut conns[0]).with_context(|| format!("receiving step {n} from the vehicle"))?;
                     wheels.header
                 } else {
@@ -193,7 +216,13 @@ pub(super) fn run_contact(args: &PeerArgs, i: u8) -> anyhow::Result<()> {
         for (c, peer) in conns.iter_mut().zip(PEERS) {
             result.header = step_header(role, n);
             result.header.send_time_ns = monotonic_ns();
-            c.write_all(bytes_of(&result))
+            let bytes = if frame.is_empty() {
+                bytes_of(&result)
+            } else {
+                put_header(&mut frame, &result.header);
+                &frame[..]
+            };
+            c.write_all(bytes)
                 .with_context(|| format!("sending the result of step {n} to the {peer}"))?;
         }
     }

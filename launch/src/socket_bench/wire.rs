@@ -69,6 +69,17 @@ unsafe impl Pod for Hello {}
 unsafe impl Pod for WheelStates {}
 unsafe impl Pod for RailStates {}
 unsafe impl Pod for ContactResult {}
+unsafe impl Pod for Header {}
+
+/// Writes `h` at the start of a payload frame (`--payload`: a header, then padding).
+pub(super) fn put_header(frame: &mut [u8], h: &Header) {
+    frame[..size_of::<Header>()].copy_from_slice(bytes_of(h));
+}
+
+/// The header at the start of a payload frame.
+pub(super) fn header_of(frame: &[u8]) -> io::Result<Header> {
+    read_pod::<Header>(&mut &frame[..])
+}
 
 /// The bytes of a message.
 pub(super) fn bytes_of<T: Pod>(value: &T) -> &[u8] {

@@ -56,6 +56,8 @@ struct Layout {
     last_state_step: [Line<AtomicU64>; 2],
     /// Results published so far (all steps, settle exchanges included).
     results_count: Line<AtomicU64>,
+    /// Processes that have mapped the board and are ready (used by `bench coupling`'s peers).
+    arrived: Line<AtomicU32>,
 }
 
 /// Which futex word a participant sleeps on.
@@ -233,6 +235,26 @@ impl Board {
         let l = self.layout();
         let n = l.contacts.max(1) as u64;
         (l.results_count.0.fetch_add(1, Ordering::SeqCst) + 1).is_multiple_of(n)
+    }
+
+    /// The step of the last states of vehicle (`slot` 0) or track (1), + 1 (0: none yet).
+    pub fn states_step(&self, slot: usize) -> u64 {
+        self.layout().last_state_step[slot & 1].0.load(Ordering::SeqCst)
+    }
+
+    /// Results published so far.
+    pub fn results_count(&self) -> u64 {
+        self.layout().results_count.0.load(Ordering::SeqCst)
+    }
+
+    /// Says that this process is ready; returns how many are.
+    pub fn arrive(&self) -> u32 {
+        self.layout().arrived.0.fetch_add(1, Ordering::SeqCst) + 1
+    }
+
+    /// How many processes said they are ready.
+    pub fn arrived(&self) -> u32 {
+        self.layout().arrived.0.load(Ordering::SeqCst)
     }
 
     fn word(&self, w: Word) -> (&AtomicU32, &AtomicU32) {
