@@ -1,4 +1,5 @@
-//! `railcosim bench coupling --json` runs the three transports and reports their quantiles.
+//! `railcosim bench coupling --json` runs the transports, the floor and the payload sweep and
+//! reports their quantiles and wake-ups.
 
 use railcosim_tests::{railcosim, scratch};
 
@@ -13,6 +14,11 @@ fn coupling_bench_reports_every_transport() {
             "300",
             "--contacts",
             "2",
+            "--floor",
+            "--payload-kb",
+            "1,64",
+            "--sweep-steps",
+            "50",
             "--json",
             "--plot",
         ])
@@ -30,8 +36,30 @@ fn coupling_bench_reports_every_transport() {
             assert_eq!(t["hops"][hop]["samples"].as_u64(), Some(600), "{transport} {hop}");
         }
     }
-    for ext in ["png", "svg"] {
-        let f = plots.join(format!("coupling_step_exchange.{ext}"));
-        assert!(std::fs::metadata(&f).is_ok_and(|m| m.len() > 1000), "{}", f.display());
+    // Every process wakes at most once per step on the step board (2 contacts + vehicle +
+    // track; a wait longer than the 1 ms safety net under load adds one); with iceoryx2-events
+    // every message rings.
+    let wakes = |t: &str| v[t]["wakes_per_step"].as_f64().unwrap_or(f64::NAN);
+    assert!(wakes("iceoryx2") <= 1.25 * 4.0, "{}", v["iceoryx2"]);
+    assert!(wakes("iceoryx2-events") > 0.0 && wakes("uds") > 0.0, "{v}");
+    assert_eq!(v["iceoryx2"]["transport"], "iceoryx2");
+    assert_eq!(v["floor"]["samples"].as_u64(), Some(300));
+    let ratio = v["ratio_to_floor"]["iceoryx2"].as_f64().expect("ratio to the floor");
+    let expected = v["iceoryx2"]["p50_ns"].as_f64().unwrap() / v["floor"]["p50_ns"].as_f64().unwrap();
+    assert!((ratio - expected).abs() < 1e-9 * expected, "{ratio} vs {expected}");
+    let sweep = v["payload_sweep"].as_array().expect("payload_sweep");
+    assert_eq!(sweep.len(), 2);
+    for (row, kb) in sweep.iter().zip([1, 64]) {
+        assert_eq!(row["payload_kb"].as_u64(), Some(kb));
+        for t in ["iceoryx2", "uds", "tcp"] {
+            let (p50, p99) = (row[t]["p50_ns"].as_u64().unwrap(), row[t]["p99_ns"].as_u64().unwrap());
+            assert!(p50 > 0 && p99 >= p50, "{kb} KiB {t}: {row}");
+        }
+    }
+    for stem in ["coupling_step_exchange", "coupling_payload"] {
+        for ext in ["png", "svg"] {
+            let f = plots.join(format!("{stem}.{ext}"));
+            assert!(std::fs::metadata(&f).is_ok_and(|m| m.len() > 1000), "{}", f.display());
+        }
     }
 }

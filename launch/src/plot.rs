@@ -381,11 +381,7 @@ fn power_label(v: f64) -> String {
 fn draw_chart_into<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> anyhow::Result<()> {
     // Log axes: every point is drawn at its log10 and labelled with its value.
     let place = |p: (f64, f64)| {
-        if chart.log_axes {
-            (p.0.log10(), p.1.log10())
-        } else {
-            p
-        }
+        if chart.log_axes { (p.0.log10(), p.1.log10()) } else { p }
     };
     let (x0, x1, y0, y1) = bounds(
         chart

@@ -236,15 +236,21 @@ fn remove_run_nodes(run_id: u64, pids: &[u32]) {
     }
 }
 
+struct StepWatch {
+    wheels: Subscriber<Ipc, WheelStates, ()>,
+    rails: Subscriber<Ipc, RailStates, ()>,
+    contacts: Vec<Subscriber<Ipc, ContactResult, ()>>,
+}
+
 /// Ports the launcher holds during a run.
 struct LauncherPorts {
     _node: Node<Ipc>,
     status: Subscriber<Ipc, Status, ()>,
     control: Publisher<Ipc, Control, ()>,
     listener: Listener<Ipc>,
-    wheels: Subscriber<Ipc, WheelStates, ()>,
-    rails: Subscriber<Ipc, RailStates, ()>,
-    contacts: Vec<Subscriber<Ipc, ContactResult, ()>>,
+    /// Subscribers to the step messages, for the progress watch of a run without a board
+    /// (with a board, progress is read from it and the launcher costs the step nothing).
+    steps: Option<StepWatch>,
     slices: Vec<Subscriber<Ipc, Distribution, ()>>,
     _bells: Vec<iceoryx2::port::notifier::Notifier<Ipc>>,
     /// The run's step board and its name, for the transports that use one.
@@ -277,14 +283,8 @@ impl LauncherPorts {
             .listener_builder()
             .create()
             .map_err(ipc_err("listener"))?;
-        let wheels = pubsub::<WheelStates>(&node, &names.wheel_states())?
-            .subscriber_builder()
-            .create()
-            .map_err(ipc_err("wheels"))?;
-        let rails = pubsub::<RailStates>(&node, &names.rail_states())?
-            .subscriber_builder()
-            .create()
-            .map_err(ipc_err("rails"))?;
+        let wheels = pubsub::<WheelStates>(&node, &names.wheel_states())?;
+        let rails = pubsub::<RailStates>(&node, &names.rail_states())?;
         let mut subs = Vec::new();
         let mut slices = Vec::new();
         let mut bells = Vec::new();
@@ -295,12 +295,11 @@ impl LauncherPorts {
                     .create()
                     .map_err(ipc_err("slices"))?,
             );
-            subs.push(
-                pubsub::<ContactResult>(&node, &names.contact(i))?
-                    .subscriber_builder()
-                    .create()
-                    .map_err(ipc_err("contact"))?,
-            );
+            // The services are created here in every case (same limits everywhere).
+            let service = pubsub::<ContactResult>(&node, &names.contact(i))?;
+            if board.is_none() {
+                subs.push(service.subscriber_builder().create().map_err(ipc_err("contact"))?);
+            }
         }
         // Notifiers to every participant's wake event, so a Stop is seen at once.
         for role in Role::all(contacts) {
@@ -311,18 +310,52 @@ impl LauncherPorts {
                     .map_err(ipc_err("notifier"))?,
             );
         }
+        let steps = match board {
+            Some(_) => None,
+            None => Some(StepWatch {
+                wheels: wheels.subscriber_builder().create().map_err(ipc_err("wheels"))?,
+                rails: rails.subscriber_builder().create().map_err(ipc_err("rails"))?,
+                contacts: subs,
+            }),
+        };
         Ok(Self {
             _node: node,
             status,
             control,
             listener,
-            wheels,
-            rails,
-            contacts: subs,
+            steps,
             slices,
             _bells: bells,
             board,
         })
+    }
+
+    /// Calls `note(role, step)` with the steps published since the last call (every message,
+    /// or with a board the last step of every role).
+    fn progress(&self, contacts: usize, mut note: impl FnMut(Role, u64)) {
+        match (&self.steps, &self.board) {
+            (Some(w), _) => {
+                while let Ok(Some(s)) = w.wheels.receive() {
+                    note(Role::Vehicle, s.header.step);
+                }
+                while let Ok(Some(s)) = w.rails.receive() {
+                    note(Role::Track, s.header.step);
+                }
+                for (i, sub) in w.contacts.iter().enumerate() {
+                    while let Ok(Some(s)) = sub.receive() {
+                        note(Role::Contact(i as u8), s.header.step);
+                    }
+                }
+            }
+            (None, Some((b, _))) => {
+                for role in Role::all(contacts) {
+                    if let Some(s) = b.last_step(role) {
+                        note(role, s);
+                    }
+                }
+            }
+            (None, None) => {}
+        }
     }
 
     /// Removes the board's name (the participants have mapped it once they are Ready).
@@ -600,17 +633,7 @@ fn run_inner(
                 advanced = true;
             }
         };
-        while let Ok(Some(s)) = ports.wheels.receive() {
-            note(Role::Vehicle, s.header.step, &mut last_seen);
-        }
-        while let Ok(Some(s)) = ports.rails.receive() {
-            note(Role::Track, s.header.step, &mut last_seen);
-        }
-        for (i, sub) in ports.contacts.iter().enumerate() {
-            while let Ok(Some(s)) = sub.receive() {
-                note(Role::Contact(i as u8), s.header.step, &mut last_seen);
-            }
-        }
+        ports.progress(plan.contacts, |role, step| note(role, step, &mut last_seen));
         for sub in &ports.slices {
             while let Ok(Some(d)) = sub.receive() {
                 crate::recorder::write_distribution(&plan.run_dir, &d)?;
@@ -691,17 +714,7 @@ fn settle(plan: &Plan, ports: &LauncherPorts, parts: &mut [Participant], hung: &
                 }
             }
         };
-        while let Ok(Some(s)) = ports.wheels.receive() {
-            note(Role::Vehicle, s.header.step);
-        }
-        while let Ok(Some(s)) = ports.rails.receive() {
-            note(Role::Track, s.header.step);
-        }
-        for (i, sub) in ports.contacts.iter().enumerate() {
-            while let Ok(Some(s)) = sub.receive() {
-                note(Role::Contact(i as u8), s.header.step);
-            }
-        }
+        ports.progress(plan.contacts, &mut note);
         if advanced {
             last_progress = Instant::now();
         } else if last_progress.elapsed() > plan.stall_timeout {

@@ -22,8 +22,10 @@ pub struct LatencyRecorder {
 /// Count of a participant's wake-ups during the steps (its voluntary context switches, as the
 /// kernel counts them), written with the histograms ([`LatencyRecorder::count`]).
 pub const WAKE_UPS: &str = "wake-ups";
-/// Count of the waits that the safety net ended (`participant::WAKE_SAFETY_NET`).
-pub const NET_EXPIRIES: &str = "safety-net expiries";
+/// Count of the waits that the safety net ended (`participant::WAKE_SAFETY_NET`) and that
+/// then found what they waited for: wake-ups that were due but did not come (lost, or a
+/// sender that does not ring). A wait the net ends with nothing there yet is not counted.
+pub const NET_RESCUES: &str = "safety-net rescues";
 
 /// Highest value tracked, ns (10 s); larger values are clamped.
 const MAX_NS: u64 = 10_000_000_000;

@@ -511,6 +511,20 @@ mod tests {
     }
 
     #[test]
+    fn run_transport_is_one_of_the_known_names() {
+        let doc = ScenarioDoc::parse("[run]\ntransport = \"iceoryx2-events\"\n", "s.toml").unwrap();
+        let run = RunConfig::from_doc(&doc).unwrap();
+        assert_eq!(run.transport, Some(crate::participant::Transport::Events));
+        let doc = ScenarioDoc::parse("[run]\n", "s.toml").unwrap();
+        assert_eq!(RunConfig::from_doc(&doc).unwrap().transport, None);
+        let doc = ScenarioDoc::parse("[run]\ntransport = \"tcp\"\n", "s.toml").unwrap();
+        let e = RunConfig::from_doc(&doc).unwrap_err();
+        assert_eq!(e.key, "run.transport");
+        let msg = e.to_string();
+        assert!(msg.contains("iceoryx2-events-once") && msg.contains("s.toml"), "{msg}");
+    }
+
+    #[test]
     fn unknown_key_is_refused() {
         let doc = ScenarioDoc::parse("[run]\nduratoin = 1\n", "s.toml").unwrap();
         let e = RunConfig::from_doc(&doc).unwrap_err();

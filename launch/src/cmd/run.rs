@@ -91,7 +91,8 @@ pub struct Summary {
     /// How the participants woke each other (`run.transport`).
     pub transport: String,
     /// Counts summed over the processes, during the steps: `wake-ups` (voluntary context
-    /// switches), `safety-net expiries` (waits the 1 ms safety net ended).
+    /// switches), `safety-net rescues` (waits the 1 ms safety net ended
+    /// and that then found their data: wake-ups due that did not come).
     pub counts: BTreeMap<String, u64>,
     /// Model-specific results (e.g. the analytic critical speed), by name.
     pub results: BTreeMap<String, serde_json::Value>,

@@ -171,11 +171,18 @@ pub fn run_peer_bench(
     contacts: usize,
     payload: usize,
 ) -> anyhow::Result<SocketBenchReport> {
-    run_bench_payload(transport, steps, contacts, payload, &std::env::temp_dir(), &|_role, args| {
-        let mut command = Command::new(exe);
-        command.arg(PEER_SUBCOMMAND).args(args);
-        command
-    })
+    run_bench_payload(
+        transport,
+        steps,
+        contacts,
+        payload,
+        &std::env::temp_dir(),
+        &|_role, args| {
+            let mut command = Command::new(exe);
+            command.arg(PEER_SUBCOMMAND).args(args);
+            command
+        },
+    )
 }
 
 /// Arguments of `railcosim __socket-peer` (internal; started by [`run_socket_bench`]).

@@ -27,7 +27,7 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, bail};
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
-use railcosim_shared::latency::{LatencyRecorder, NET_EXPIRIES, WAKE_UPS};
+use railcosim_shared::latency::{LatencyRecorder, NET_RESCUES, WAKE_UPS};
 use railcosim_shared::participant::board::{Board, Waited, Word, voluntary_switches};
 use railcosim_shared::participant::{Ipc, WAKE_SAFETY_NET, create_node};
 use railcosim_shared::{Role, monotonic_ns};
@@ -160,16 +160,24 @@ impl Ports {
     }
 }
 
-/// Sleeps on `word` until `done()`, the safety net bounding every sleep; counts the expiries.
-fn wait(board: &Board, word: Word, expiries: &mut u64, mut done: impl FnMut() -> anyhow::Result<bool>) -> anyhow::Result<()> {
+/// Sleeps on `word` until `done()`, the safety net bounding every sleep; counts the waits
+/// the net ended that then found their data (`latency::NET_RESCUES`).
+fn wait(
+    board: &Board,
+    word: Word,
+    rescues: &mut u64,
+    mut done: impl FnMut() -> anyhow::Result<bool>,
+) -> anyhow::Result<()> {
     let deadline = Instant::now() + IO_TIMEOUT;
+    let mut net_ended = false;
     loop {
         let seen = board.seen(word);
         if done()? {
+            *rescues += u64::from(net_ended);
             return Ok(());
         }
-        if board.wait(word, seen, WAKE_SAFETY_NET) == Waited::TimedOut {
-            *expiries += 1;
+        net_ended = board.wait(word, seen, WAKE_SAFETY_NET) == Waited::TimedOut;
+        if net_ended {
             if Instant::now() > deadline {
                 bail!("nothing arrived within {} s", IO_TIMEOUT.as_secs());
             }
@@ -206,10 +214,14 @@ pub(super) fn run_body(args: &PeerArgs) -> anyhow::Result<()> {
     }
     let slot = usize::from(role == Role::Track);
     let mut rec = LatencyRecorder::new(&role.to_string());
-    let from_contact = rec.hop(if slot == 0 { CONTACT_TO_VEHICLE } else { CONTACT_TO_TRACK });
+    let from_contact = rec.hop(if slot == 0 {
+        CONTACT_TO_VEHICLE
+    } else {
+        CONTACT_TO_TRACK
+    });
     let step_hop = (slot == 0).then(|| rec.hop(STEP_EXCHANGE));
     let mut got = vec![false; k];
-    let mut expiries = 0;
+    let mut rescues = 0;
     let switches = voluntary_switches();
     for n in 0..args.steps {
         let t_sent = monotonic_ns();
@@ -222,7 +234,7 @@ pub(super) fn run_body(args: &PeerArgs) -> anyhow::Result<()> {
         }
         let target = (n + 1) * k as u64;
         got.fill(false);
-        wait(&board, Word::Results, &mut expiries, || {
+        wait(&board, Word::Results, &mut rescues, || {
             if let Some(p) = &ports {
                 for (i, g) in got.iter_mut().enumerate() {
                     if !*g && let Some(ns) = p.take(i, n)? {
@@ -241,7 +253,7 @@ pub(super) fn run_body(args: &PeerArgs) -> anyhow::Result<()> {
         }
     }
     rec.count(WAKE_UPS, voluntary_switches().saturating_sub(switches));
-    rec.count(NET_EXPIRIES, expiries);
+    rec.count(NET_RESCUES, rescues);
     rec.write(&args.out)?;
     Ok(())
 }
@@ -262,11 +274,11 @@ pub(super) fn run_contact(args: &PeerArgs, i: u8) -> anyhow::Result<()> {
     }
     let mut rec = LatencyRecorder::new(&role.to_string());
     let hops = [rec.hop(VEHICLE_TO_CONTACT), rec.hop(TRACK_TO_CONTACT)];
-    let mut expiries = 0;
+    let mut rescues = 0;
     let switches = voluntary_switches();
     for n in 0..args.steps {
         let mut got = [false; 2];
-        wait(&board, Word::States, &mut expiries, || {
+        wait(&board, Word::States, &mut rescues, || {
             if let Some(p) = &ports {
                 for (j, g) in got.iter_mut().enumerate() {
                     if !*g && let Some(ns) = p.take(j, n)? {
@@ -284,12 +296,12 @@ pub(super) fn run_contact(args: &PeerArgs, i: u8) -> anyhow::Result<()> {
             p.send(args.payload.max(16), n)
                 .with_context(|| format!("sending the result of step {n}"))?;
         }
-        if board.result_published() {
+        if board.result_published(i as usize, n) {
             board.ring(Word::Results);
         }
     }
     rec.count(WAKE_UPS, voluntary_switches().saturating_sub(switches));
-    rec.count(NET_EXPIRIES, expiries);
+    rec.count(NET_RESCUES, rescues);
     rec.write(&args.out)?;
     Ok(())
 }

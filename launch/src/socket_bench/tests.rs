@@ -324,3 +324,36 @@ fn messages_have_no_padding() {
             has_linearisation, residual, stiffness, damping)
     );
 }
+
+/// The iceoryx2 peers of the payload sweep, woken through the step board: every hop of every
+/// step arrives, and every process wakes at most about once per step.
+#[test]
+fn iceoryx2_slices_exchange_between_processes() {
+    let scratch = Scratch::new("iox2-exchange");
+    let report =
+        run_bench_payload(Transport::Iceoryx2, 200, 2, 64 * 1024, scratch.path(), &test_peer).expect("iceoryx2 bench");
+    check_report(&report, 200, 2);
+    let wakes = report.counts[railcosim_shared::latency::WAKE_UPS] as f64 / 200.0;
+    assert!(wakes <= 1.25 * 4.0, "{wakes} wake-ups per step for 4 processes");
+    scratch.assert_clean();
+}
+
+/// The floor: no message, the step exchange alone is measured, once per step.
+#[test]
+fn the_floor_exchanges_nothing_but_wake_ups() {
+    let scratch = Scratch::new("floor");
+    let report = run_bench_payload(Transport::Floor, 200, 2, 0, scratch.path(), &test_peer).expect("floor");
+    assert_eq!(report.hops[STEP_EXCHANGE].samples, 200, "{report:?}");
+    assert_eq!(report.hops[VEHICLE_TO_CONTACT].samples, 0, "{report:?}");
+    assert!(report.hops[STEP_EXCHANGE].p50_ns > 0);
+    scratch.assert_clean();
+}
+
+/// Sockets with `--payload`: frames of that size arrive whole, headers checked.
+#[test]
+fn uds_exchange_with_a_payload() {
+    let scratch = Scratch::new("uds-payload");
+    let report = run_bench_payload(Transport::Uds, 100, 2, 100_000, scratch.path(), &test_peer).expect("uds payload");
+    check_report(&report, 100, 2);
+    scratch.assert_clean();
+}

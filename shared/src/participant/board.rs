@@ -58,6 +58,9 @@ struct Layout {
     results_count: Line<AtomicU64>,
     /// Processes that have mapped the board and are ready (used by `bench coupling`'s peers).
     arrived: Line<AtomicU32>,
+    /// The step of every contact's last result, + 1 (0: none yet): the launcher's view of
+    /// progress, so that it needs no subscriber on the step messages.
+    last_result_step: [AtomicU64; crate::protocol::MAX_WHEELS],
 }
 
 /// Which futex word a participant sleeps on.
@@ -230,9 +233,13 @@ impl Board {
         l.last_state_step[(slot & 1) ^ 1].0.load(Ordering::SeqCst) == step.wrapping_add(1)
     }
 
-    /// A contact has published its result: true if that completes the step's set.
-    pub fn result_published(&self) -> bool {
+    /// Contact `contact` has published its result of `step`: true if that completes the
+    /// step's set.
+    pub fn result_published(&self, contact: usize, step: u64) -> bool {
         let l = self.layout();
+        if let Some(s) = l.last_result_step.get(contact) {
+            s.store(step.wrapping_add(1), Ordering::Relaxed);
+        }
         let n = l.contacts.max(1) as u64;
         (l.results_count.0.fetch_add(1, Ordering::SeqCst) + 1).is_multiple_of(n)
     }
@@ -240,6 +247,17 @@ impl Board {
     /// The step of the last states of vehicle (`slot` 0) or track (1), + 1 (0: none yet).
     pub fn states_step(&self, slot: usize) -> u64 {
         self.layout().last_state_step[slot & 1].0.load(Ordering::SeqCst)
+    }
+
+    /// The last step published by `role`, if any (the launcher's progress watch).
+    pub fn last_step(&self, role: crate::Role) -> Option<u64> {
+        let l = self.layout();
+        let v = match role {
+            crate::Role::Vehicle => l.last_state_step[0].0.load(Ordering::Relaxed),
+            crate::Role::Track => l.last_state_step[1].0.load(Ordering::Relaxed),
+            crate::Role::Contact(i) => l.last_result_step.get(i as usize)?.load(Ordering::Relaxed),
+        };
+        v.checked_sub(1)
     }
 
     /// Results published so far.
@@ -379,10 +397,13 @@ mod tests {
         assert!(!o.states_published(1, 1));
         assert!(b.states_published(0, 1));
         // Results: every second one completes a set of two contacts.
-        assert!(!b.result_published());
-        assert!(o.result_published());
-        assert!(!o.result_published());
-        assert!(b.result_published());
+        assert!(!b.result_published(0, 0));
+        assert!(o.result_published(1, 0));
+        assert!(!o.result_published(1, 1));
+        assert!(b.result_published(0, 1));
+        assert_eq!(b.last_step(crate::Role::Contact(1)), Some(1));
+        assert_eq!(b.last_step(crate::Role::Vehicle), Some(1));
+        assert_eq!(b.last_step(crate::Role::Contact(5)), None);
     }
 
     #[test]

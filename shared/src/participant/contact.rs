@@ -179,6 +179,11 @@ impl ContactPorts<'_> {
         self.publisher
             .send_copy(result)
             .map_err(ipc("contact send"))
-            .and_then(|_| self.link.announce(Published::Result))
+            .and_then(|_| {
+                self.link.announce(Published::Result {
+                    contact: i as usize,
+                    step,
+                })
+            })
     }
 }

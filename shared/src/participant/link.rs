@@ -118,9 +118,10 @@ pub struct Link {
     pub(crate) board: Option<Board>,
     /// The board word this role sleeps on.
     pub(crate) word: Word,
-    /// Voluntary context switches when the steps began, and waits the safety net ended.
+    /// Voluntary context switches when the steps began, and waits the safety net ended that
+    /// then found their data (`latency::NET_RESCUES`).
     pub(crate) switches_at_start: u64,
-    pub(crate) net_expiries: u64,
+    pub(crate) net_rescues: u64,
     pub latency: LatencyRecorder,
     /// Steps to run, from the launcher's Start.
     pub steps: u64,
@@ -186,7 +187,7 @@ impl Link {
             board,
             word,
             switches_at_start: 0,
-            net_expiries: 0,
+            net_rescues: 0,
             latency: LatencyRecorder::new(&role.to_string()),
             steps: 0,
             pending: None,
@@ -229,7 +230,7 @@ impl Link {
     pub(crate) fn announce(&self, p: Published) -> Result<(), SdkError> {
         let ring = match (&self.board, p) {
             (Some(b), Published::States { slot, step }) => b.states_published(slot, step),
-            (Some(b), Published::Result) => b.result_published(),
+            (Some(b), Published::Result { contact, step }) => b.result_published(contact, step),
             (None, _) => true,
         };
         if !ring {
@@ -238,7 +239,7 @@ impl Link {
         match &self.board {
             Some(b) if !self.ctx.transport.uses_events() => b.ring(match p {
                 Published::States { .. } => Word::States,
-                Published::Result => Word::Results,
+                Published::Result { .. } => Word::Results,
             }),
             _ => {
                 for bell in &self.bells {
@@ -273,9 +274,9 @@ impl Link {
     }
 
     /// Starts counting this role's wake-ups (voluntary context switches) and safety-net
-    /// expiries, at the first step.
+    /// rescues, at the first step.
     pub(crate) fn begin_counting(&mut self) {
-        self.net_expiries = 0;
+        self.net_rescues = 0;
         self.switches_at_start = voluntary_switches();
     }
 
@@ -283,7 +284,7 @@ impl Link {
     pub(crate) fn end_counting(&mut self) {
         let wakes = voluntary_switches().saturating_sub(self.switches_at_start);
         self.latency.count(crate::latency::WAKE_UPS, wakes);
-        self.latency.count(crate::latency::NET_EXPIRIES, self.net_expiries);
+        self.latency.count(crate::latency::NET_RESCUES, self.net_rescues);
     }
 
     /// Reports Ready and waits for the launcher's first command: Settle (the settle phase,
@@ -369,9 +370,13 @@ impl Link {
             return Err(SdkError::Stopped);
         }
         let t0 = Instant::now();
+        let mut net_ended = false;
         loop {
             let seen = self.seen();
             if ready(self)? {
+                if net_ended {
+                    self.net_rescues += 1;
+                }
                 return Ok(());
             }
             if t0.elapsed() < self.ctx.spin {
@@ -388,9 +393,7 @@ impl Link {
             // launcher rings every participant when it sends Stop, and a participant dies
             // with its launcher (PR_SET_PDEATHSIG). A ring left over from an earlier step
             // only causes one extra look at the subscribers.
-            if self.block(seen, WAKE_SAFETY_NET)? {
-                self.net_expiries += 1;
-            }
+            net_ended = self.block(seen, WAKE_SAFETY_NET)?;
             if self.stop_requested()? {
                 return Err(SdkError::Stopped);
             }
@@ -488,11 +491,15 @@ mod tests {
     use std::sync::atomic::{AtomicBool, Ordering};
 
     /// A sample that arrives without its wake-up (iceoryx2 0.10 can lose one when two
-    /// notifiers ring a listener at once) is still seen within the safety net: the wait
+    /// notifiers ring a listener at once; a program that ignores the step board never rings
+    /// its futex word) is still seen within the safety net, and counted as rescued: the wait
     /// does not sleep for good.
-    #[test]
-    fn a_lost_wake_up_costs_at_most_the_safety_net() {
-        let run_id = 0x7e57_0000_0000_0000 | std::process::id() as u64;
+    fn lost_wake_up(transport: Transport) {
+        let run_id = 0x7e57_0000_0000_0000 | (std::process::id() as u64) << 8 | transport as u64;
+        let board_name = format!("/railcosim-test-lost-{run_id:016x}");
+        let board = transport
+            .uses_board()
+            .then(|| std::sync::Arc::new(Board::create(&board_name, 1).expect("board")));
         let ctx = Context {
             run_id,
             role: Role::Contact(0),
@@ -500,28 +507,38 @@ mod tests {
             run_dir: std::env::temp_dir(),
             contacts: 1,
             spin: Duration::ZERO,
-            transport: Transport::Events,
-            board: None,
+            transport,
+            board: board.as_ref().map(|_| board_name.clone()),
         };
         let mut link = Link::open(ctx).expect("link");
+        if let Some(b) = &board {
+            b.unlink();
+        }
         let ready = Arc::new(AtomicBool::new(false));
         let flag = ready.clone();
         let delay = Duration::from_millis(30);
         let names = link.names();
+        let late_board = board.clone();
         let setter = std::thread::spawn(move || {
             std::thread::sleep(delay);
             flag.store(true, Ordering::SeqCst); // "published", but nobody rings the bell
             // A late ring after 2 s, so that a wait without the safety net fails this test
             // instead of hanging it.
             std::thread::sleep(Duration::from_secs(2));
-            let node = create_node("railcosim-test-late-ring").expect("node");
-            let bell = event(&node, &names.wake(Role::Contact(0)))
-                .expect("event")
-                .notifier_builder()
-                .create()
-                .expect("notifier");
-            let _ = bell.notify();
+            match late_board {
+                Some(b) => b.ring(Word::States),
+                None => {
+                    let node = create_node("railcosim-test-late-ring").expect("node");
+                    let bell = event(&node, &names.wake(Role::Contact(0)))
+                        .expect("event")
+                        .notifier_builder()
+                        .create()
+                        .expect("notifier");
+                    let _ = bell.notify();
+                }
+            }
         });
+        link.begin_counting();
         let t0 = Instant::now();
         link.wait_until(|_| Ok(ready.load(Ordering::SeqCst))).expect("wait");
         let waited = t0.elapsed();
@@ -529,7 +546,18 @@ mod tests {
         assert!(waited >= delay, "{waited:?}");
         assert!(
             waited < delay + Duration::from_millis(500),
-            "waited {waited:?} for a sample without a wake-up"
+            "waited {waited:?} for a sample without a wake-up ({transport})"
         );
+        assert_eq!(link.net_rescues, 1, "{transport}");
+    }
+
+    #[test]
+    fn a_lost_wake_up_costs_at_most_the_safety_net() {
+        lost_wake_up(Transport::Events);
+    }
+
+    #[test]
+    fn a_lost_futex_ring_costs_at_most_the_safety_net() {
+        lost_wake_up(Transport::Futex);
     }
 }

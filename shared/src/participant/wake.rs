@@ -78,8 +78,8 @@ impl FromStr for Transport {
 pub(crate) enum Published {
     /// Vehicle (slot 0) or track (1): its states of `step`.
     States { slot: usize, step: u64 },
-    /// A contact: its result.
-    Result,
+    /// Contact `contact`: its result of `step`.
+    Result { contact: usize, step: u64 },
 }
 
 #[cfg(test)]

@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 use anyhow::Context;
 use clap::Args;
 use railcosim_shared::ScenarioDoc;
-use railcosim_shared::latency::{NET_EXPIRIES, Quantiles, WAKE_UPS};
+use railcosim_shared::latency::{NET_RESCUES, Quantiles, WAKE_UPS};
 use railcosim_shared::participant::Transport as Wake;
 use serde::Serialize;
 
@@ -71,8 +71,9 @@ pub struct TransportReport {
     /// Wake-ups of all processes per step (their voluntary context switches during the
     /// steps, as the kernel counts them, over the steps).
     pub wakes_per_step: Option<f64>,
-    /// Waits that the 1 ms safety net ended, over all processes and steps.
-    pub safety_net_expiries: Option<u64>,
+    /// Waits that the 1 ms safety net ended and that then found their data (wake-ups due
+    /// that did not come), over all processes and steps.
+    pub safety_net_rescues: Option<u64>,
     /// The iceoryx2 process set's `run.transport`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub transport: Option<String>,
@@ -92,6 +93,8 @@ impl TransportReport {
         let step = *hops
             .get("step exchange")
             .context("no step-exchange histogram was recorded")?;
+        // Hops with no sample (the floor has no messages) are left out.
+        let hops: BTreeMap<String, Quantiles> = hops.into_iter().filter(|(_, q)| q.samples > 0).collect();
         Ok(Self {
             p50_ns: step.p50_ns,
             p90_ns: step.p90_ns,
@@ -99,7 +102,7 @@ impl TransportReport {
             max_ns: step.max_ns,
             samples: step.samples,
             wakes_per_step: counts.get(WAKE_UPS).map(|&w| w as f64 / steps.max(1) as f64),
-            safety_net_expiries: counts.get(NET_EXPIRIES).copied(),
+            safety_net_rescues: counts.get(NET_RESCUES).copied(),
             transport: None,
             hops,
             step_curve: curves.get("step exchange").cloned().unwrap_or_default(),
@@ -148,8 +151,8 @@ pub fn iceoryx2_bench(steps: u64, contacts: usize, spin_us: u64, transport: Wake
 
 fn print_table(name: &str, r: &TransportReport) {
     let wakes = r.wakes_per_step.map_or("-".into(), |w| format!("{w:.1}"));
-    let net = r.safety_net_expiries.map_or("-".into(), |n| n.to_string());
-    eprintln!("{name}: {wakes} wake-ups per step, {net} safety-net expiries");
+    let net = r.safety_net_rescues.map_or("-".into(), |n| n.to_string());
+    eprintln!("{name}: {wakes} wake-ups per step, {net} waits rescued by the safety net");
     crate::cmd::run::print_latency_table(&r.hops);
 }
 
@@ -183,7 +186,13 @@ pub struct CouplingReport {
     pub payload_sweep: Vec<SweepRow>,
 }
 
-fn peer_report(exe: &std::path::Path, t: Transport, steps: u64, contacts: usize, payload: usize) -> anyhow::Result<TransportReport> {
+fn peer_report(
+    exe: &std::path::Path,
+    t: Transport,
+    steps: u64,
+    contacts: usize,
+    payload: usize,
+) -> anyhow::Result<TransportReport> {
     let r = run_peer_bench(exe, t, steps, contacts, payload)?;
     TransportReport::from_hops(r.hops, &r.curves, &r.counts, steps)
 }
@@ -199,7 +208,11 @@ pub fn coupling(args: &CouplingArgs) -> anyhow::Result<()> {
     for &kb in &args.payload_kb {
         anyhow::ensure!((1..=65536).contains(&kb), "--payload-kb {kb}: expected 1..=65536 KiB");
     }
-    anyhow::ensure!(args.sweep_steps >= 10, "--sweep-steps must be >= 10, got {}", args.sweep_steps);
+    anyhow::ensure!(
+        args.sweep_steps >= 10,
+        "--sweep-steps must be >= 10, got {}",
+        args.sweep_steps
+    );
     let mut report = CouplingReport {
         transports: BTreeMap::new(),
         ratio_to_floor: BTreeMap::new(),
@@ -211,7 +224,11 @@ pub fn coupling(args: &CouplingArgs) -> anyhow::Result<()> {
             "iceoryx2 ({t}): {} steps, {} contacts, spin {} µs ...",
             args.steps, args.contacts, args.spin_us
         );
-        let name = if k == 0 { "iceoryx2".to_string() } else { t.name().to_string() };
+        let name = if k == 0 {
+            "iceoryx2".to_string()
+        } else {
+            t.name().to_string()
+        };
         report
             .transports
             .insert(name, iceoryx2_bench(args.steps, args.contacts, args.spin_us, t)?);
@@ -302,7 +319,10 @@ fn print_summary(r: &CouplingReport) {
     }
     if !r.payload_sweep.is_empty() {
         eprintln!("payload sweep, step exchange p50 / p99 (µs):");
-        eprintln!("  {:>8}  {:>19}  {:>19}  {:>19}  uds/iox2  tcp/iox2", "KiB", "iceoryx2", "uds", "tcp");
+        eprintln!(
+            "  {:>8}  {:>19}  {:>19}  {:>19}  uds/iox2  tcp/iox2",
+            "KiB", "iceoryx2", "uds", "tcp"
+        );
         for row in &r.payload_sweep {
             let cell = |p: &SweepPoint| format!("{:>9.1} / {:>7.1}", p.p50_ns as f64 * 1e-3, p.p99_ns as f64 * 1e-3);
             let i = row.iceoryx2.p50_ns.max(1) as f64;
