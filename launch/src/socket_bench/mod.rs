@@ -47,6 +47,7 @@ use railcosim_shared::latency::Quantiles;
 use railcosim_shared::{MAX_WHEELS, Role};
 
 mod connection;
+mod event_floor;
 mod launcher;
 mod peers;
 mod shm;
@@ -103,6 +104,10 @@ pub enum Transport {
     /// iceoryx2 byte-slice messages of `--payload` bytes woken through the step board, as the
     /// participants of a run (`shm` module).
     Iceoryx2,
+    /// The floor's pattern woken by iceoryx2 0.10's default IPC event (Unix datagram).
+    FloorDatagram,
+    /// The floor's pattern woken by an iceoryx2 event of the semaphore service type.
+    FloorSemaphore,
 }
 
 impl Transport {
@@ -112,12 +117,14 @@ impl Transport {
             Transport::Tcp => "tcp",
             Transport::Floor => "floor",
             Transport::Iceoryx2 => "iceoryx2",
+            Transport::FloorDatagram => "floor-datagram",
+            Transport::FloorSemaphore => "floor-semaphore",
         }
     }
 
     /// Whether the peers meet on a step board (no sockets).
     pub fn uses_board(self) -> bool {
-        matches!(self, Transport::Floor | Transport::Iceoryx2)
+        !matches!(self, Transport::Uds | Transport::Tcp)
     }
 }
 
@@ -230,8 +237,16 @@ pub fn peer_main(args: &PeerArgs) -> anyhow::Result<()> {
         }
         (Role::Vehicle | Role::Track, false) => run_server(args),
         (Role::Contact(i), false) => run_contact(args, i),
-        (Role::Vehicle | Role::Track, true) => shm::run_body(args),
-        (Role::Contact(i), true) => shm::run_contact(args, i),
+        (Role::Vehicle | Role::Track, true) => match args.transport {
+            Transport::FloorDatagram => event_floor::run_body::<iceoryx2::prelude::ipc::Service>(args),
+            Transport::FloorSemaphore => event_floor::run_body::<event_floor::SemaphoreIpc>(args),
+            _ => shm::run_body(args),
+        },
+        (Role::Contact(i), true) => match args.transport {
+            Transport::FloorDatagram => event_floor::run_contact::<iceoryx2::prelude::ipc::Service>(args, i),
+            Transport::FloorSemaphore => event_floor::run_contact::<event_floor::SemaphoreIpc>(args, i),
+            _ => shm::run_contact(args, i),
+        },
     }
     .with_context(|| what)
 }
