@@ -177,7 +177,12 @@ pub(super) fn run_body<S: iceoryx2::service::Service>(args: &PeerArgs) -> anyhow
     let slot = usize::from(role == Role::Track);
     let mut rec = LatencyRecorder::new(&role.to_string());
     let step_hop = (slot == 0).then(|| rec.hop(STEP_EXCHANGE));
-    for h in [VEHICLE_TO_CONTACT, TRACK_TO_CONTACT, CONTACT_TO_VEHICLE, CONTACT_TO_TRACK] {
+    for h in [
+        VEHICLE_TO_CONTACT,
+        TRACK_TO_CONTACT,
+        CONTACT_TO_VEHICLE,
+        CONTACT_TO_TRACK,
+    ] {
         rec.hop(h);
     }
     let mut rescues = 0;

@@ -223,51 +223,6 @@ pub fn coupling(args: &CouplingArgs) -> anyhow::Result<()> {
         ratio_to_floor: BTreeMap::new(),
         payload_sweep: Vec::new(),
     };
-    for (k, &t) in transports.iter().enumerate() {
-        eprintln!(
-            "iceoryx2 ({t}): {} steps, {} contacts, spin {} µs ...",
-            args.steps, args.contacts, args.spin_us
-        );
-        let name = if k == 0 {
-            "iceoryx2".to_string()
-        } else {
-            t.name().to_string()
-        };
-        report
-            .transports
-            .insert(name, iceoryx2_bench(args.steps, args.contacts, args.spin_us, t)?);
-    }
-    let exe = std::env::current_exe()?;
-    if !args.iceoryx2_only {
-        for t in [Transport::Uds, Transport::Tcp] {
-            eprintln!("{t}: {} steps, {} contacts ...", args.steps, args.contacts);
-            report
-                .transports
-                .insert(t.name().into(), peer_report(&exe, t, args.steps, args.contacts, 0)?);
-        }
-    }
-    if args.floor {
-        eprintln!("floor: {} steps, {} contacts ...", args.steps, args.contacts);
-        let floor = peer_report(&exe, Transport::Floor, args.steps, args.contacts, 0)?;
-        let f = floor.p50_ns.max(1) as f64;
-        for (name, r) in &report.transports {
-            report.ratio_to_floor.insert(name.clone(), r.p50_ns as f64 / f);
-        }
-        report.transports.insert("floor".into(), floor);
-    }
-    for &kb in &args.payload_kb {
-        anyhow::ensure!((1..=65536).contains(&kb), "--payload-kb {kb}: expected 1..=65536 KiB");
-    }
-    anyhow::ensure!(
-        args.sweep_steps >= 10,
-        "--sweep-steps must be >= 10, got {}",
-        args.sweep_steps
-    );
-    let mut report = CouplingReport {
-        transports: BTreeMap::new(),
-        ratio_to_floor: BTreeMap::new(),
-        payload_sweep: Vec::new(),
-    };
     let t0 = std::time::Instant::now();
     for (k, &t) in transports.iter().enumerate() {
         eprintln!(
@@ -292,6 +247,14 @@ pub fn coupling(args: &CouplingArgs) -> anyhow::Result<()> {
                 .insert(t.name().into(), peer_report(&exe, t, args.steps, args.contacts, 0)?);
         }
     }
+    if args.wake_mechanisms {
+        for t in [Transport::FloorDatagram, Transport::FloorSemaphore] {
+            eprintln!("{t}: {} steps, {} contacts ...", args.steps, args.contacts);
+            report
+                .transports
+                .insert(t.name().into(), peer_report(&exe, t, args.steps, args.contacts, 0)?);
+        }
+    }
     if args.floor {
         eprintln!("floor: {} steps, {} contacts ...", args.steps, args.contacts);
         let floor = peer_report(&exe, Transport::Floor, args.steps, args.contacts, 0)?;
@@ -300,14 +263,6 @@ pub fn coupling(args: &CouplingArgs) -> anyhow::Result<()> {
             report.ratio_to_floor.insert(name.clone(), r.p50_ns as f64 / f);
         }
         report.transports.insert("floor".into(), floor);
-    }
-    if args.wake_mechanisms {
-        for t in [Transport::FloorDatagram, Transport::FloorSemaphore] {
-            eprintln!("{t}: {} steps, {} contacts ...", args.steps, args.contacts);
-            report
-                .transports
-                .insert(t.name().into(), peer_report(&exe, t, args.steps, args.contacts, 0)?);
-        }
     }
     for &kb in &args.payload_kb {
         let bytes = kb * 1024;
