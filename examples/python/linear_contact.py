@@ -10,7 +10,9 @@ gives the same histories as the built-in contact process. It takes part in the s
 before the run (it answers every exchange the launcher's Settle opens) as in the steps. The
 launcher hands the run over in
 environment variables (RAILCOSIM_RUN_ID, RAILCOSIM_ROLE, RAILCOSIM_SCENARIO, RAILCOSIM_RUN_DIR,
-RAILCOSIM_CONTACTS).
+RAILCOSIM_CONTACTS). It rings vehicle and track after every result and knows no step board:
+it speaks `run.transport = "iceoryx2-events"`, which the launcher chooses for a replaced role
+unless the scenario names another transport (docs/coupling.md).
 
 --protocol-version N makes it claim another protocol version (to test the handshake).
 """

@@ -142,6 +142,7 @@ impl Board {
         if fd < 0 {
             return Err(board_error(name, "shm_open"));
         }
+        // SAFETY: an all-zero stat is a valid value of this plain C struct.
         let mut st: libc::stat = unsafe { std::mem::zeroed() };
         // SAFETY: fd is open, st is a valid out-parameter.
         if unsafe { libc::fstat(fd, &mut st) } != 0 || (st.st_size as usize) < size_of::<Layout>() {
@@ -358,6 +359,7 @@ pub fn futex_wait(word: &AtomicU32, seen: u32, timeout: Duration) -> Waited {
 /// Voluntary context switches of the calling thread so far (the kernel's count of the times
 /// it went to sleep): the wake-ups of a participant, measured by the OS.
 pub fn voluntary_switches() -> u64 {
+    // SAFETY: an all-zero rusage is a valid value of this plain C struct.
     let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
     // SAFETY: ru is a valid out-parameter.
     if unsafe { libc::getrusage(libc::RUSAGE_THREAD, &mut ru) } != 0 {
