@@ -177,10 +177,8 @@ fn wait(
             return Ok(());
         }
         net_ended = board.wait(word, seen, WAKE_SAFETY_NET) == Waited::TimedOut;
-        if net_ended {
-            if Instant::now() > deadline {
-                bail!("nothing arrived within {} s", IO_TIMEOUT.as_secs());
-            }
+        if net_ended && Instant::now() > deadline {
+            bail!("nothing arrived within {} s", IO_TIMEOUT.as_secs());
         }
     }
 }
