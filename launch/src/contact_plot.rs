@@ -267,6 +267,7 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, m: &PatchMap, title: &
         (x0, x1, "x, rolling direction (mm)"),
         (y0, y1, "y, lateral (mm)"),
         false,
+        false,
     )?;
     let rect = |ix: usize, iy: usize| {
         let (x, y) = m.centre(ix, iy);

@@ -177,6 +177,8 @@ pub struct Chart {
     pub series: Vec<Series>,
     /// Same scale on both axes (profile overlays).
     pub equal_aspect: bool,
+    /// Logarithmic x and y axes (every value must be > 0; others are left out).
+    pub log_axes: bool,
     /// Pixels.
     pub size: (u32, u32),
 }
@@ -189,8 +191,15 @@ impl Chart {
             y_label: y_label.into(),
             series: Vec::new(),
             equal_aspect: false,
+            log_axes: false,
             size: (900, 600),
         }
+    }
+
+    /// The same chart with logarithmic axes.
+    pub fn log_log(mut self) -> Chart {
+        self.log_axes = true;
+        self
     }
     pub fn with(mut self, s: Series) -> Chart {
         self.series.push(s);
@@ -247,19 +256,27 @@ pub fn colour_map(t: f64) -> RGBColor {
 }
 
 /// Draws a chart's tick labels and axis titles, each axis in the unit and scale its range asks
-/// for ([`AxisFormat`]), with a light grid or none. An axis is `(from, to, title)`.
+/// for ([`AxisFormat`]; on `log` axes, whose coordinates are log10 of the values, the labels are
+/// powers of ten and the titles as given), with a light grid or none. An axis is
+/// `(from, to, title)`.
 pub(crate) fn draw_axes<DB: DrawingBackend>(
     cc: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
     x: (f64, f64, &str),
     y: (f64, f64, &str),
     grid: bool,
+    log: bool,
 ) -> anyhow::Result<()> {
     let (fx, fy) = (
         AxisFormat::new(x.0, x.1, MAX_TICKS),
         AxisFormat::new(y.0, y.1, MAX_TICKS),
     );
-    let (xt, yt) = (fx.title(x.2), fy.title(y.2));
-    let (xf, yf) = (|v: &f64| fx.label(*v), |v: &f64| fy.label(*v));
+    let (xt, yt) = if log {
+        (x.2.to_string(), y.2.to_string())
+    } else {
+        (fx.title(x.2), fy.title(y.2))
+    };
+    let xf = |v: &f64| if log { power_label(*v) } else { fx.label(*v) };
+    let yf = |v: &f64| if log { power_label(*v) } else { fy.label(*v) };
     let mut mesh = cc.configure_mesh();
     mesh.x_labels(MAX_TICKS)
         .y_labels(MAX_TICKS)
@@ -391,9 +408,29 @@ fn draw_chart<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, chart: &Chart) -
     root.present().map_err(err)
 }
 
+/// A value of a logarithmic axis (drawn at its log10) as a label, 3 significant digits.
+fn power_label(v: f64) -> String {
+    let x = 10f64.powf(v);
+    if !(1e-3..1e5).contains(&x) {
+        return format!("{x:.1e}");
+    }
+    let decimals = (2 - x.log10().floor() as i32).max(0) as usize;
+    format!("{x:.decimals$}")
+}
+
 fn draw_chart_into<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> anyhow::Result<()> {
-    let (x0, x1, y0, y1) =
-        bounds(chart.series.iter().flat_map(|s| s.points.iter().copied())).unwrap_or((0.0, 1.0, 0.0, 1.0));
+    // Log axes: every point is drawn at its log10 and labelled with its value.
+    let place = |p: (f64, f64)| {
+        if chart.log_axes { (p.0.log10(), p.1.log10()) } else { p }
+    };
+    let (x0, x1, y0, y1) = bounds(
+        chart
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().copied().map(place))
+            .filter(|p| p.0.is_finite() && p.1.is_finite()),
+    )
+    .unwrap_or((0.0, 1.0, 0.0, 1.0));
     let (mut x0, mut x1) = pad(x0, x1);
     let (mut y0, mut y1) = pad(y0, y1);
     if chart.equal_aspect {
@@ -419,13 +456,20 @@ fn draw_chart_into<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Ch
         .y_label_area_size(65)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(err)?;
-    draw_axes(&mut cc, (x0, x1, &chart.x_label), (y0, y1, &chart.y_label), true)?;
+    draw_axes(
+        &mut cc,
+        (x0, x1, &chart.x_label),
+        (y0, y1, &chart.y_label),
+        true,
+        chart.log_axes,
+    )?;
     for (i, s) in chart.series.iter().enumerate() {
         let colour = s.rgb.unwrap_or(PALETTE[s.colour.unwrap_or(i) % PALETTE.len()]);
         let pts: Vec<(f64, f64)> = s
             .points
             .iter()
             .copied()
+            .map(place)
             .filter(|p| p.0.is_finite() && p.1.is_finite())
             .collect();
         let style = ShapeStyle {
@@ -490,7 +534,7 @@ fn draw_heat<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, map: &HeatMap) ->
         .y_label_area_size(65)
         .build_cartesian_2d(xa..xb, ya..yb)
         .map_err(err)?;
-    draw_axes(&mut cc, (xa, xb, &map.x_label), (ya, yb, &map.y_label), false)?;
+    draw_axes(&mut cc, (xa, xb, &map.x_label), (ya, yb, &map.y_label), false, false)?;
     let t = |v: f64| (v - vmin) / (vmax - vmin);
     cc.draw_series((0..map.ny).flat_map(|iy| {
         (0..map.nx).map(move |ix| {

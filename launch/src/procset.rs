@@ -27,7 +27,8 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use railcosim_shared::participant::{Ipc, create_node, event, pubsub};
+use railcosim_shared::participant::board::{Board, Word};
+use railcosim_shared::participant::{Ipc, Transport, create_node, event, pubsub};
 use railcosim_shared::role::env;
 use railcosim_shared::*;
 
@@ -64,6 +65,8 @@ pub struct Plan {
     pub env: Vec<(String, String)>,
     /// Most exchanges of the settle phase.
     pub settle_exchanges: u64,
+    /// How the participants wake each other (`run.transport`).
+    pub transport: Transport,
 }
 
 /// Most exchanges the launcher allows the settle phase (the coach needs a few dozen).
@@ -164,7 +167,42 @@ pub fn remove_stale_nodes() -> usize {
     });
     let node_dir = std::path::PathBuf::from(config.global.node_dir().to_string());
     let service_dir = std::path::PathBuf::from(config.global.service_dir().to_string());
-    cleaned + crate::stale::remove_node_remnants(&node_dir, &service_dir, Duration::from_secs(10)).nodes
+    cleaned
+        + crate::stale::remove_node_remnants(&node_dir, &service_dir, Duration::from_secs(10)).nodes
+        + remove_stale_boards()
+}
+
+/// The step board's name of a run of this launcher (the pid names the owner, for
+/// [`remove_stale_boards`]).
+fn board_name(run_id: u64) -> String {
+    format!("/{BOARD_PREFIX}{}-{run_id:016x}", std::process::id())
+}
+
+const BOARD_PREFIX: &str = "railcosim-board-";
+
+/// Removes the step boards in /dev/shm whose launcher is gone (a launcher killed before its
+/// participants were ready; afterwards the name is unlinked already).
+fn remove_stale_boards() -> usize {
+    let Ok(dir) = std::fs::read_dir("/dev/shm") else {
+        return 0;
+    };
+    let mut removed = 0;
+    for entry in dir.flatten() {
+        let name = entry.file_name();
+        let Some(rest) = name.to_str().and_then(|n| n.strip_prefix(BOARD_PREFIX)) else {
+            continue;
+        };
+        let Some(pid) = rest.split('-').next().and_then(|p| p.parse::<i32>().ok()) else {
+            continue;
+        };
+        // SAFETY: signal 0 only checks that the process exists.
+        let alive =
+            unsafe { libc::kill(pid, 0) } == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM);
+        if !alive && Board::remove(&format!("/{}", name.to_string_lossy())) {
+            removed += 1;
+        }
+    }
+    removed
 }
 
 /// Removes the nodes of this run once its processes (`pids`) are reaped. Another launcher may
@@ -198,17 +236,25 @@ fn remove_run_nodes(run_id: u64, pids: &[u32]) {
     }
 }
 
+struct StepWatch {
+    wheels: Subscriber<Ipc, WheelStates, ()>,
+    rails: Subscriber<Ipc, RailStates, ()>,
+    contacts: Vec<Subscriber<Ipc, ContactResult, ()>>,
+}
+
 /// Ports the launcher holds during a run.
 struct LauncherPorts {
     _node: Node<Ipc>,
     status: Subscriber<Ipc, Status, ()>,
     control: Publisher<Ipc, Control, ()>,
     listener: Listener<Ipc>,
-    wheels: Subscriber<Ipc, WheelStates, ()>,
-    rails: Subscriber<Ipc, RailStates, ()>,
-    contacts: Vec<Subscriber<Ipc, ContactResult, ()>>,
+    /// Subscribers to the step messages, for the progress watch of a run without a board
+    /// (with a board, progress is read from it and the launcher costs the step nothing).
+    steps: Option<StepWatch>,
     slices: Vec<Subscriber<Ipc, Distribution, ()>>,
     _bells: Vec<iceoryx2::port::notifier::Notifier<Ipc>>,
+    /// The run's step board and its name, for the transports that use one.
+    board: Option<(Board, String)>,
 }
 
 fn ipc_err<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> anyhow::Error + '_ {
@@ -216,8 +262,14 @@ fn ipc_err<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> anyhow::Error + 
 }
 
 impl LauncherPorts {
-    fn open(run_id: u64, contacts: usize) -> anyhow::Result<Self> {
+    fn open(run_id: u64, contacts: usize, transport: Transport) -> anyhow::Result<Self> {
         let names = RunNames::new(run_id);
+        let board = if transport.uses_board() {
+            let name = board_name(run_id);
+            Some((Board::create(&name, contacts)?, name))
+        } else {
+            None
+        };
         let node = create_node(&format!("railcosim-launcher-{run_id:016x}"))?;
         let status = pubsub::<Status>(&node, &names.status())?
             .subscriber_builder()
@@ -231,14 +283,8 @@ impl LauncherPorts {
             .listener_builder()
             .create()
             .map_err(ipc_err("listener"))?;
-        let wheels = pubsub::<WheelStates>(&node, &names.wheel_states())?
-            .subscriber_builder()
-            .create()
-            .map_err(ipc_err("wheels"))?;
-        let rails = pubsub::<RailStates>(&node, &names.rail_states())?
-            .subscriber_builder()
-            .create()
-            .map_err(ipc_err("rails"))?;
+        let wheels = pubsub::<WheelStates>(&node, &names.wheel_states())?;
+        let rails = pubsub::<RailStates>(&node, &names.rail_states())?;
         let mut subs = Vec::new();
         let mut slices = Vec::new();
         let mut bells = Vec::new();
@@ -249,12 +295,11 @@ impl LauncherPorts {
                     .create()
                     .map_err(ipc_err("slices"))?,
             );
-            subs.push(
-                pubsub::<ContactResult>(&node, &names.contact(i))?
-                    .subscriber_builder()
-                    .create()
-                    .map_err(ipc_err("contact"))?,
-            );
+            // The services are created here in every case (same limits everywhere).
+            let service = pubsub::<ContactResult>(&node, &names.contact(i))?;
+            if board.is_none() {
+                subs.push(service.subscriber_builder().create().map_err(ipc_err("contact"))?);
+            }
         }
         // Notifiers to every participant's wake event, so a Stop is seen at once.
         for role in Role::all(contacts) {
@@ -265,17 +310,59 @@ impl LauncherPorts {
                     .map_err(ipc_err("notifier"))?,
             );
         }
+        let steps = match board {
+            Some(_) => None,
+            None => Some(StepWatch {
+                wheels: wheels.subscriber_builder().create().map_err(ipc_err("wheels"))?,
+                rails: rails.subscriber_builder().create().map_err(ipc_err("rails"))?,
+                contacts: subs,
+            }),
+        };
         Ok(Self {
             _node: node,
             status,
             control,
             listener,
-            wheels,
-            rails,
-            contacts: subs,
+            steps,
             slices,
             _bells: bells,
+            board,
         })
+    }
+
+    /// Calls `note(role, step)` with the steps published since the last call (every message,
+    /// or with a board the last step of every role).
+    fn progress(&self, contacts: usize, mut note: impl FnMut(Role, u64)) {
+        match (&self.steps, &self.board) {
+            (Some(w), _) => {
+                while let Ok(Some(s)) = w.wheels.receive() {
+                    note(Role::Vehicle, s.header.step);
+                }
+                while let Ok(Some(s)) = w.rails.receive() {
+                    note(Role::Track, s.header.step);
+                }
+                for (i, sub) in w.contacts.iter().enumerate() {
+                    while let Ok(Some(s)) = sub.receive() {
+                        note(Role::Contact(i as u8), s.header.step);
+                    }
+                }
+            }
+            (None, Some((b, _))) => {
+                for role in Role::all(contacts) {
+                    if let Some(s) = b.last_step(role) {
+                        note(role, s);
+                    }
+                }
+            }
+            (None, None) => {}
+        }
+    }
+
+    /// Removes the board's name (the participants have mapped it once they are Ready).
+    fn unlink_board(&self) {
+        if let Some((b, _)) = &self.board {
+            b.unlink();
+        }
     }
 
     fn send(&self, c: Control) -> anyhow::Result<()> {
@@ -283,11 +370,15 @@ impl LauncherPorts {
         for b in &self._bells {
             let _ = b.notify();
         }
+        if let Some((b, _)) = &self.board {
+            b.ring(Word::States);
+            b.ring(Word::Results);
+        }
         Ok(())
     }
 }
 
-fn spawn(plan: &Plan, role: Role, program: &Program) -> anyhow::Result<Child> {
+fn spawn(plan: &Plan, role: Role, program: &Program, board: Option<&str>) -> anyhow::Result<Child> {
     let logs = plan.run_dir.join("logs");
     std::fs::create_dir_all(&logs).with_context(|| format!("creating {}", logs.display()))?;
     let log_path = logs.join(format!("{role}.log"));
@@ -306,6 +397,8 @@ fn spawn(plan: &Plan, role: Role, program: &Program) -> anyhow::Result<Child> {
         .env(env::SCENARIO, &plan.scenario_path)
         .env(env::RUN_DIR, &plan.run_dir)
         .env(env::CONTACTS, plan.contacts.to_string())
+        .env(env::TRANSPORT, plan.transport.name())
+        .envs(board.map(|b| (env::BOARD, b)))
         .envs(plan.env.iter().map(|(k, v)| (k.as_str(), v.as_str())))
         .stdin(Stdio::null())
         .stdout(log)
@@ -384,6 +477,9 @@ pub fn run(plan: &Plan, mut progress: impl FnMut(u64)) -> Outcome {
         let _ = p.child.kill();
         p.killed = true;
         p.status = p.child.wait().ok();
+    }
+    if let Some(p) = &ports {
+        p.unlink_board();
     }
     drop(ports);
     let pids: Vec<u32> = parts.iter().map(|p| p.child.id()).collect();
@@ -475,10 +571,11 @@ fn run_inner(
     settle_time: &mut Option<Duration>,
     progress: &mut dyn FnMut(u64),
 ) -> anyhow::Result<()> {
-    let ports = ports_slot.insert(LauncherPorts::open(plan.run_id, plan.contacts)?);
+    let ports = ports_slot.insert(LauncherPorts::open(plan.run_id, plan.contacts, plan.transport)?);
     let ports = &*ports;
+    let board = ports.board.as_ref().map(|(_, name)| name.clone());
     for (role, program) in &plan.programs {
-        let child = spawn(plan, *role, program)?;
+        let child = spawn(plan, *role, program, board.as_deref())?;
         parts.push(Participant {
             role: *role,
             child,
@@ -512,6 +609,8 @@ fn run_inner(
         }
     }
 
+    ports.unlink_board();
+
     // Phase 2: the settle phase (static equilibrium with the processes that will run).
     let t_settle = Instant::now();
     settle(plan, ports, parts, hung)?;
@@ -534,17 +633,7 @@ fn run_inner(
                 advanced = true;
             }
         };
-        while let Ok(Some(s)) = ports.wheels.receive() {
-            note(Role::Vehicle, s.header.step, &mut last_seen);
-        }
-        while let Ok(Some(s)) = ports.rails.receive() {
-            note(Role::Track, s.header.step, &mut last_seen);
-        }
-        for (i, sub) in ports.contacts.iter().enumerate() {
-            while let Ok(Some(s)) = sub.receive() {
-                note(Role::Contact(i as u8), s.header.step, &mut last_seen);
-            }
-        }
+        ports.progress(plan.contacts, |role, step| note(role, step, &mut last_seen));
         for sub in &ports.slices {
             while let Ok(Some(d)) = sub.receive() {
                 crate::recorder::write_distribution(&plan.run_dir, &d)?;
@@ -625,17 +714,7 @@ fn settle(plan: &Plan, ports: &LauncherPorts, parts: &mut [Participant], hung: &
                 }
             }
         };
-        while let Ok(Some(s)) = ports.wheels.receive() {
-            note(Role::Vehicle, s.header.step);
-        }
-        while let Ok(Some(s)) = ports.rails.receive() {
-            note(Role::Track, s.header.step);
-        }
-        for (i, sub) in ports.contacts.iter().enumerate() {
-            while let Ok(Some(s)) = sub.receive() {
-                note(Role::Contact(i as u8), s.header.step);
-            }
-        }
+        ports.progress(plan.contacts, &mut note);
         if advanced {
             last_progress = Instant::now();
         } else if last_progress.elapsed() > plan.stall_timeout {

@@ -11,8 +11,10 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 
+use super::board::{Board, Waited, Word, voluntary_switches};
 use super::ports::*;
 use super::traits::ModelError;
+use super::wake::{Published, Transport};
 use crate::error::{Mismatch, SdkError};
 use crate::latency::LatencyRecorder;
 use crate::protocol::*;
@@ -26,6 +28,10 @@ pub struct Context {
     pub run_dir: PathBuf,
     pub contacts: usize,
     pub spin: Duration,
+    /// How participants wake each other (`run.transport`).
+    pub transport: Transport,
+    /// The step board's shared-memory name, for the transports that use one.
+    pub board: Option<String>,
 }
 
 impl Context {
@@ -71,6 +77,20 @@ impl Context {
             })?,
             Err(_) => DEFAULT_SPIN_US,
         };
+        let transport = match std::env::var(env::TRANSPORT) {
+            Ok(s) => s.parse::<Transport>().map_err(|e| SdkError::Env {
+                var: env::TRANSPORT,
+                problem: e.to_string(),
+            })?,
+            Err(_) => Transport::Events,
+        };
+        let board = std::env::var(env::BOARD).ok();
+        if transport.uses_board() && board.is_none() {
+            return Err(SdkError::Env {
+                var: env::BOARD,
+                problem: format!("not set, but transport {transport} needs the run's step board"),
+            });
+        }
         Ok(Self {
             run_id,
             role,
@@ -78,6 +98,8 @@ impl Context {
             run_dir: var(env::RUN_DIR)?.into(),
             contacts,
             spin: Duration::from_micros(spin_us),
+            transport,
+            board,
         })
     }
 }
@@ -92,6 +114,14 @@ pub struct Link {
     pub(crate) launcher_bell: Notifier<Ipc>,
     pub(crate) listener: Listener<Ipc>,
     pub(crate) bells: Vec<Notifier<Ipc>>,
+    /// The run's step board (transports that use one).
+    pub(crate) board: Option<Board>,
+    /// The board word this role sleeps on.
+    pub(crate) word: Word,
+    /// Voluntary context switches when the steps began, and waits the safety net ended that
+    /// then found their data (`latency::NET_RESCUES`).
+    pub(crate) switches_at_start: u64,
+    pub(crate) net_rescues: u64,
     pub latency: LatencyRecorder,
     /// Steps to run, from the launcher's Start.
     pub steps: u64,
@@ -131,6 +161,20 @@ impl Link {
             .create()
             .map_err(ipc("wake listener"))?;
         let role = ctx.role;
+        let board = match (&ctx.board, ctx.transport.uses_board()) {
+            (Some(name), true) => Some(Board::open(name, ctx.contacts)?),
+            (None, true) => {
+                return Err(SdkError::Env {
+                    var: env::BOARD,
+                    problem: format!("not set, but transport {} needs the run's step board", ctx.transport),
+                });
+            }
+            _ => None,
+        };
+        let word = match role {
+            Role::Contact(_) => Word::States,
+            _ => Word::Results,
+        };
         let link = Self {
             ctx,
             names,
@@ -140,6 +184,10 @@ impl Link {
             launcher_bell,
             listener,
             bells: Vec::new(),
+            board,
+            word,
+            switches_at_start: 0,
+            net_rescues: 0,
             latency: LatencyRecorder::new(&role.to_string()),
             steps: 0,
             pending: None,
@@ -164,8 +212,11 @@ impl Link {
         Ok(())
     }
 
-    /// Adds a notifier for the wake-up event of `role`.
+    /// Adds a notifier for the wake-up event of `role` (transports that ring events).
     pub(crate) fn add_bell(&mut self, role: Role) -> Result<(), SdkError> {
+        if !self.ctx.transport.uses_events() {
+            return Ok(());
+        }
         let n = event(&self.node, &self.names.wake(role))?
             .notifier_builder()
             .create()
@@ -174,11 +225,66 @@ impl Link {
         Ok(())
     }
 
-    pub(crate) fn ring(&self) -> Result<(), SdkError> {
-        for bell in &self.bells {
-            bell.notify().map_err(ipc("notify"))?;
+    /// After a publication: rings the receivers if this one completed their set (every time
+    /// with `iceoryx2-events`), on the run's wake mechanism (`participant::wake`).
+    pub(crate) fn announce(&self, p: Published) -> Result<(), SdkError> {
+        let ring = match (&self.board, p) {
+            (Some(b), Published::States { slot, step }) => b.states_published(slot, step),
+            (Some(b), Published::Result { contact, step }) => b.result_published(contact, step),
+            (None, _) => true,
+        };
+        if !ring {
+            return Ok(());
+        }
+        match &self.board {
+            Some(b) if !self.ctx.transport.uses_events() => b.ring(match p {
+                Published::States { .. } => Word::States,
+                Published::Result { .. } => Word::Results,
+            }),
+            _ => {
+                for bell in &self.bells {
+                    bell.notify().map_err(ipc("notify"))?;
+                }
+            }
         }
         Ok(())
+    }
+
+    /// What this role's futex word holds now (read before looking at the subscribers).
+    fn seen(&self) -> u32 {
+        match &self.board {
+            Some(b) if !self.ctx.transport.uses_events() => b.seen(self.word),
+            _ => 0,
+        }
+    }
+
+    /// Sleeps until rung or `timeout` (the board's futex word, or the iceoryx2 event).
+    /// Returns whether the timeout ended the sleep.
+    fn block(&mut self, seen: u32, timeout: Duration) -> Result<bool, SdkError> {
+        match &self.board {
+            Some(b) if !self.ctx.transport.uses_events() => Ok(b.wait(self.word, seen, timeout) == Waited::TimedOut),
+            _ => {
+                let mut rung = false;
+                self.listener
+                    .timed_wait(|_| rung = true, timeout)
+                    .map_err(ipc("wait"))?;
+                Ok(!rung)
+            }
+        }
+    }
+
+    /// Starts counting this role's wake-ups (voluntary context switches) and safety-net
+    /// rescues, at the first step.
+    pub(crate) fn begin_counting(&mut self) {
+        self.net_rescues = 0;
+        self.switches_at_start = voluntary_switches();
+    }
+
+    /// Records the counts since [`Link::begin_counting`] with the latency histograms.
+    pub(crate) fn end_counting(&mut self) {
+        let wakes = voluntary_switches().saturating_sub(self.switches_at_start);
+        self.latency.count(crate::latency::WAKE_UPS, wakes);
+        self.latency.count(crate::latency::NET_RESCUES, self.net_rescues);
     }
 
     /// Reports Ready and waits for the launcher's first command: Settle (the settle phase,
@@ -193,6 +299,7 @@ impl Link {
     pub(crate) fn next_command(&mut self, ports: &[&dyn UpdateConnections]) -> Result<Phase, SdkError> {
         let deadline = Instant::now() + Duration::from_secs(600);
         loop {
+            let seen = self.seen();
             if self.stop_requested()? {
                 return Err(SdkError::Stopped);
             }
@@ -212,9 +319,7 @@ impl Link {
                     "the launcher's start".into(),
                 ));
             }
-            self.listener
-                .timed_wait(|_| {}, Duration::from_millis(50))
-                .map_err(ipc("wait"))?;
+            self.block(seen, Duration::from_millis(50))?;
         }
     }
 
@@ -265,24 +370,30 @@ impl Link {
             return Err(SdkError::Stopped);
         }
         let t0 = Instant::now();
+        let mut net_ended = false;
         loop {
+            let seen = self.seen();
             if ready(self)? {
+                if net_ended {
+                    self.net_rescues += 1;
+                }
                 return Ok(());
             }
             if t0.elapsed() < self.ctx.spin {
                 std::hint::spin_loop();
                 continue;
             }
-            // Block on the wake-up event, but never longer than WAKE_SAFETY_NET: iceoryx2
-            // 0.10 can lose a wake-up when two notifiers ring one listener at nearly the same
+            // Block on the wake-up, but never longer than WAKE_SAFETY_NET: iceoryx2 0.10's
+            // event can lose a wake-up when two notifiers ring one listener at nearly the same
             // instant (the second notifier sees the state NOTIFIED left by the first, after
             // the listener had already drained the first datagram, and sends none), which
-            // left a contact process asleep for good under CI load. The timeout bounds such a
-            // loss to one extra millisecond. The launcher rings every participant's event
-            // when it sends Stop, and a participant dies with its launcher (PR_SET_PDEATHSIG).
-            // Notifications left over from an earlier step only cause one extra look at the
-            // subscribers.
-            self.listener.timed_wait(|_| {}, WAKE_SAFETY_NET).map_err(ipc("wait"))?;
+            // left a contact process asleep for good under CI load. The board's futex word
+            // loses none (`board` module docs), but a participant that does not ring (a
+            // program that ignores the board) is then still seen within the net. The
+            // launcher rings every participant when it sends Stop, and a participant dies
+            // with its launcher (PR_SET_PDEATHSIG). A ring left over from an earlier step
+            // only causes one extra look at the subscribers.
+            net_ended = self.block(seen, WAKE_SAFETY_NET)?;
             if self.stop_requested()? {
                 return Err(SdkError::Stopped);
             }
@@ -295,12 +406,11 @@ impl Link {
         self.send_status(StatusKind::Done, step, "")?;
         let deadline = Instant::now() + Duration::from_secs(5);
         while Instant::now() < deadline {
+            let seen = self.seen();
             if self.stop_requested()? {
                 break;
             }
-            self.listener
-                .timed_wait(|_| {}, Duration::from_millis(20))
-                .map_err(ipc("wait"))?;
+            self.block(seen, Duration::from_millis(20))?;
         }
         Ok(())
     }
@@ -347,6 +457,7 @@ pub(crate) fn conclude(
     stepped: Result<(), SdkError>,
     finish: impl FnOnce() -> Result<(), ModelError>,
 ) -> Result<(), SdkError> {
+    link.end_counting();
     let finished = finish().map_err(SdkError::model);
     let latency = link.latency.write(&link.ctx.run_dir);
     stepped?;
@@ -380,11 +491,15 @@ mod tests {
     use std::sync::atomic::{AtomicBool, Ordering};
 
     /// A sample that arrives without its wake-up (iceoryx2 0.10 can lose one when two
-    /// notifiers ring a listener at once) is still seen within the safety net: the wait
+    /// notifiers ring a listener at once; a program that ignores the step board never rings
+    /// its futex word) is still seen within the safety net, and counted as rescued: the wait
     /// does not sleep for good.
-    #[test]
-    fn a_lost_wake_up_costs_at_most_the_safety_net() {
-        let run_id = 0x7e57_0000_0000_0000 | std::process::id() as u64;
+    fn lost_wake_up(transport: Transport) {
+        let run_id = 0x7e57_0000_0000_0000 | (std::process::id() as u64) << 8 | transport as u64;
+        let board_name = format!("/railcosim-test-lost-{run_id:016x}");
+        let board = transport
+            .uses_board()
+            .then(|| std::sync::Arc::new(Board::create(&board_name, 1).expect("board")));
         let ctx = Context {
             run_id,
             role: Role::Contact(0),
@@ -392,26 +507,38 @@ mod tests {
             run_dir: std::env::temp_dir(),
             contacts: 1,
             spin: Duration::ZERO,
+            transport,
+            board: board.as_ref().map(|_| board_name.clone()),
         };
         let mut link = Link::open(ctx).expect("link");
+        if let Some(b) = &board {
+            b.unlink();
+        }
         let ready = Arc::new(AtomicBool::new(false));
         let flag = ready.clone();
         let delay = Duration::from_millis(30);
         let names = link.names();
+        let late_board = board.clone();
         let setter = std::thread::spawn(move || {
             std::thread::sleep(delay);
             flag.store(true, Ordering::SeqCst); // "published", but nobody rings the bell
             // A late ring after 2 s, so that a wait without the safety net fails this test
             // instead of hanging it.
             std::thread::sleep(Duration::from_secs(2));
-            let node = create_node("railcosim-test-late-ring").expect("node");
-            let bell = event(&node, &names.wake(Role::Contact(0)))
-                .expect("event")
-                .notifier_builder()
-                .create()
-                .expect("notifier");
-            let _ = bell.notify();
+            match late_board {
+                Some(b) => b.ring(Word::States),
+                None => {
+                    let node = create_node("railcosim-test-late-ring").expect("node");
+                    let bell = event(&node, &names.wake(Role::Contact(0)))
+                        .expect("event")
+                        .notifier_builder()
+                        .create()
+                        .expect("notifier");
+                    let _ = bell.notify();
+                }
+            }
         });
+        link.begin_counting();
         let t0 = Instant::now();
         link.wait_until(|_| Ok(ready.load(Ordering::SeqCst))).expect("wait");
         let waited = t0.elapsed();
@@ -419,7 +546,18 @@ mod tests {
         assert!(waited >= delay, "{waited:?}");
         assert!(
             waited < delay + Duration::from_millis(500),
-            "waited {waited:?} for a sample without a wake-up"
+            "waited {waited:?} for a sample without a wake-up ({transport})"
         );
+        assert_eq!(link.net_rescues, 1, "{transport}");
+    }
+
+    #[test]
+    fn a_lost_wake_up_costs_at_most_the_safety_net() {
+        lost_wake_up(Transport::Events);
+    }
+
+    #[test]
+    fn a_lost_futex_ring_costs_at_most_the_safety_net() {
+        lost_wake_up(Transport::Futex);
     }
 }
