@@ -154,16 +154,16 @@ fn replace_without_a_command_is_refused_naming_it() {
 
 #[test]
 fn sweep_over_two_speeds_classifies_and_brackets_the_critical_speed() {
-    // The README's bracket of the nonlinear critical speed, (250, 300] km/h, with a coarse and
-    // short sweep (1.5 s per speed; measured: 250 km/h decays to 0.17 mm, 300 km/h hunts
-    // flange to flange at 6.8 mm).
+    // A coarse bracket around the README's nonlinear critical speed, (175, 200] km/h on the
+    // rigid equivalent of the flexible track, with a short sweep (1.5 s per speed; measured:
+    // 150 km/h decays to 0.36 mm, 250 km/h hunts flange to flange at 6.5 mm).
     let dir = scratch("sweep");
     let out = railcosim()
         .args([
             "sweep",
             "hunting",
             "--speeds-kmh",
-            "250:300:50",
+            "150:250:100",
             "--set",
             "run.duration=1.5",
             "--json",
@@ -176,7 +176,7 @@ fn sweep_over_two_speeds_classifies_and_brackets_the_critical_speed() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON on stdout");
     let speeds = v["speeds"].as_array().expect("speeds");
     assert_eq!(speeds.len(), 2, "{v}");
-    assert_eq!(speeds[0]["speed_kmh"].as_f64(), Some(250.0));
+    assert_eq!(speeds[0]["speed_kmh"].as_f64(), Some(150.0));
     assert_eq!(speeds[0]["hunting"], false, "{}", speeds[0]);
     assert_eq!(speeds[1]["hunting"], true, "{}", speeds[1]);
     assert!(
@@ -184,8 +184,8 @@ fn sweep_over_two_speeds_classifies_and_brackets_the_critical_speed() {
         "{}",
         speeds[1]
     );
-    assert_eq!(v["critical_speed_kmh"].as_f64(), Some(300.0), "{v}");
-    assert_eq!(v["decaying_below_kmh"].as_f64(), Some(250.0), "{v}");
+    assert_eq!(v["critical_speed_kmh"].as_f64(), Some(250.0), "{v}");
+    assert_eq!(v["decaying_below_kmh"].as_f64(), Some(150.0), "{v}");
     let plot = v["plot"].as_str().expect("plot");
     assert!(
         plot.ends_with("phase_portraits.png") && file_len(Path::new(plot)) > 8_000,

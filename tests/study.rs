@@ -44,11 +44,13 @@ fn a_coarse_rr_study_writes_report_and_results() {
     let hunting = &rr["hunting"];
     let speeds = hunting["speeds"].as_array().unwrap();
     let at = |v: f64| speeds.iter().find(|s| s["kmh"].as_f64() == Some(v)).unwrap();
-    // At 400 km/h the coach hunts with a flange limit cycle (7.5 mm, pinned in tests/coach.rs
-    // over longer runs); the bisection starts at 150 km/h, where the disturbance decays.
+    // At 400 km/h the coach hunts flange to flange: past the flange clearance (about 7 mm)
+    // by the lateral deflection of the rigid-rails body under the flange force (9.28 mm,
+    // pinned by the in-process test coach_fastsim over longer runs); the bisection starts at
+    // 150 km/h, where the disturbance decays.
     assert_eq!(at(400.0)["hunting"], true);
     let a = at(400.0)["amplitude_mm"].as_f64().unwrap();
-    assert!(a > 5.0 && a < 9.0, "amplitude {a} mm");
+    assert!(a > 6.5 && a < 11.0, "amplitude {a} mm");
     assert_eq!(at(150.0)["hunting"], false);
     let b = hunting["critical_speed_kmh"].as_array().unwrap();
     let (lo, hi) = (b[0].as_f64().unwrap(), b[1].as_f64().unwrap());

@@ -111,7 +111,9 @@ pub fn summarise(table: &Table, window_s: f64, hunting_threshold_m: f64) -> Opti
 /// Per wheel (contact id order), the mean over the last `window_s` seconds of the angle in the
 /// cross-sectional plane between the rim section at the contact and the rail head section,
 /// rad: α = atan(cant) + s (θ_rail − θ_rim), s = +1 left, −1 right, θ_rim = `c{i}.rim_roll`
-/// (wheelset roll + elastic rim rotation), θ_rail = `tb{j}.roll` of a rigid track (0 if the
+/// (wheelset roll + elastic rim rotation), θ_rail the roll of the rail head section under the
+/// wheel: `rail{i}.roll` of the flexible track (head roll at the contact incl. the section's
+/// distortion, measured from the static deflection), `tb{j}.roll` of a rigid track (0 if the
 /// track records none). A rigid centred wheelset on 1:40 rails gives atan(1/40) = 25.0 mrad on
 /// both sides; the static camber of a flexible wheelset (top outward) adds to it. None when the
 /// vehicle recorded no rim roll.
@@ -122,7 +124,9 @@ pub fn rim_rail_angles(table: &Table, window_s: f64, cant: f64) -> Option<Vec<f6
     let mut out = Vec::with_capacity(8);
     for i in 0..8 {
         let rim = table.series(&format!("c{i}.rim_roll"))?;
-        let rail = table.series(&format!("tb{}.roll", i / 2 + 1));
+        let rail = table
+            .series(&format!("rail{i}.roll"))
+            .or_else(|| table.series(&format!("tb{}.roll", i / 2 + 1)));
         let side = if i % 2 == 0 { 1.0 } else { -1.0 };
         let n = (rim.len() - start.min(rim.len())).max(1) as f64;
         let mean = (start..rim.len())
