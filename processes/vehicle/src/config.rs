@@ -34,6 +34,13 @@ pub enum VehicleConfig {
     },
 }
 
+/// The largest macro step with flexible wheelsets, s. Measured (`railcosim run hunting --set
+/// vehicle.wheelsets=flexible --set run.duration=1`): at 1e-4 and 2.5e-4 s the coach hunts
+/// (±11.6 mm at 5.0 Hz at 1e-4 s); at 5e-4 s every speed of 330–400 km/h derails within 0.8 s
+/// (a wheelset climbs the flange): the explicit coupling of the rim modes to the contact
+/// stiffness is unstable there.
+pub const FLEXIBLE_MAX_STEP_S: f64 = 2.5e-4;
+
 impl CoachParams {
     /// Reads the coach's `[vehicle]` keys; unknown keys are refused.
     pub fn from_doc(doc: &ScenarioDoc) -> Result<Self, ScenarioError> {
@@ -58,6 +65,18 @@ impl CoachParams {
             "",
         )?;
         p.wheelsets = if wheelsets == "flexible" {
+            let run = doc.section("run");
+            let step = run.f64("step", 1e-4, Range::Positive, "s")?;
+            if step > FLEXIBLE_MAX_STEP_S {
+                return Err(run.error(
+                    "step",
+                    format!(
+                        "{step} s is too large for flexible wheelsets (vehicle.wheelsets = \"flexible\"): \
+                         at most {FLEXIBLE_MAX_STEP_S} s (the rim modes coupled to the contact stiffness \
+                         lose stability above; measured: 5e-4 s derails the hunting coach)"
+                    ),
+                ));
+            }
             Wheelsets::Flexible {
                 max_freq_hz,
                 harmonics,
