@@ -42,9 +42,11 @@ impl Config {
         matches!(self, Config::RF | Config::FF)
     }
 
-    /// The scenario keys that select this configuration.
+    /// The scenario keys that select this configuration. Flexible wheelsets also take their
+    /// largest stable step (the `hunting` scenario's 5e-4 s, chosen by convergence of the rigid
+    /// coach, is refused for them).
     pub fn sets(self) -> Vec<String> {
-        vec![
+        let mut sets = vec![
             format!(
                 "vehicle.wheelsets={}",
                 if self.flexible_wheelsets() { "flexible" } else { "rigid" }
@@ -53,7 +55,11 @@ impl Config {
                 "track.model={}",
                 if self.flexible_track() { "flexible" } else { "rigid" }
             ),
-        ]
+        ];
+        if self.flexible_wheelsets() {
+            sets.push(format!("run.step={}", railcosim_vehicle::config::FLEXIBLE_MAX_STEP_S));
+        }
+        sets
     }
 
     /// Parses a comma-separated list such as `RR,FF` (case-insensitive).
@@ -86,7 +92,7 @@ mod tests {
         assert_eq!(Config::RR.sets(), ["vehicle.wheelsets=rigid", "track.model=rigid"]);
         assert_eq!(
             Config::FF.sets(),
-            ["vehicle.wheelsets=flexible", "track.model=flexible"]
+            ["vehicle.wheelsets=flexible", "track.model=flexible", "run.step=0.00025"]
         );
         assert_eq!(Config::parse_list("ff, rr,FF").unwrap(), [Config::FF, Config::RR]);
         assert!(Config::parse_list("RX").unwrap_err().to_string().contains("RX"));

@@ -43,11 +43,6 @@ pub fn run(study: &Study, config: Config, kmh: f64, dir: &Path, sweep: bool) -> 
     let mut sets = config.sets();
     sets.push(format!("vehicle.speed={}", kmh / 3.6));
     sets.push(format!("run.duration={}", study.hunting_duration_s));
-    if config.flexible_wheelsets() {
-        // The scenario's step (5e-4 s, by convergence of the rigid coach) is too large for the
-        // rim modes: their largest stable step.
-        sets.push(format!("run.step={}", railcosim_vehicle::config::FLEXIBLE_MAX_STEP_S));
-    }
     sets.push(format!("contact.model={}", study.hunting_contact));
     let summary = study.execute("hunting", &sets, dir)?;
     let results = &summary.results;
