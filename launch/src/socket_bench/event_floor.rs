@@ -31,6 +31,7 @@ use railcosim_shared::participant::WAKE_SAFETY_NET;
 use railcosim_shared::participant::board::{Board, voluntary_switches};
 use railcosim_shared::{Role, monotonic_ns};
 
+use super::shm::meet;
 use super::*;
 
 /// `ipc::Service` with the semaphore event (module docs).
@@ -148,17 +149,6 @@ impl<S: iceoryx2::service::Service> Bells<S> {
         *rescues += u64::from(net_ended);
         Ok(())
     }
-}
-
-fn meet(board: &Board, contacts: usize) -> anyhow::Result<()> {
-    let deadline = Instant::now() + IO_TIMEOUT;
-    while (board.arrived() as usize) < contacts + 2 {
-        if Instant::now() > deadline {
-            bail!("only {} of {} peers ready", board.arrived(), contacts + 2);
-        }
-        std::thread::sleep(Duration::from_micros(200));
-    }
-    Ok(())
 }
 
 /// Vehicle or track.

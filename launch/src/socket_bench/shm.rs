@@ -184,7 +184,7 @@ fn wait(
 }
 
 /// Waits until every peer has said it is ready.
-fn meet(board: &Board, contacts: usize) -> anyhow::Result<()> {
+pub(super) fn meet(board: &Board, contacts: usize) -> anyhow::Result<()> {
     let deadline = Instant::now() + IO_TIMEOUT;
     while (board.arrived() as usize) < contacts + 2 {
         if Instant::now() > deadline {

@@ -3,8 +3,9 @@
 //! critical speed and grows into a flange limit cycle far above it. Short runs (2 s) to keep
 //! CI fast; the 10 s runs and the speed sweep are in `railcosim sweep hunting`.
 
-use railcosim_contact::model::ContactConfig;
 use railcosim_shared::ScenarioDoc;
+
+mod common;
 use railcosim_vehicle::coach::setup::CoachRun;
 
 fn run(speed_m_s: f64, duration_s: f64) -> CoachRun {
@@ -18,14 +19,7 @@ fn run_from(speed_m_s: f64, duration_s: f64, y0: f64) -> CoachRun {
          [track]\nmodel = \"rigid\"\n[contact]\nmodel = \"fastsim\"\nmu = 0.3\n"
     );
     let doc = ScenarioDoc::parse(&text, "test").expect("scenario");
-    let contact = ContactConfig::from_doc(&doc).expect("contact");
-    let mut r = CoachRun::from_doc(
-        &doc,
-        railcosim_track::config::TrackConfig::from_scenario(&doc).expect("track"),
-        (0..8).map(|_| contact.build()).collect(),
-    )
-    .expect("settled coach");
-    r.run().expect("run");
+    let r = common::run_scenario(&doc);
     r
 }
 

@@ -6,9 +6,9 @@
 //! shared-memory runs, `railcosim run hunting --set run.duration=4 --set run.step=H`) is in
 //! docs/step-convergence.md; there h = 6e-4 s is the first step that leaves the 1 %.
 
-use railcosim_contact::model::ContactConfig;
 use railcosim_shared::ScenarioDoc;
-use railcosim_vehicle::coach::setup::CoachRun;
+
+mod common;
 
 const HUNTING: &str = include_str!("../../../launch/scenarios/hunting.toml");
 
@@ -17,14 +17,7 @@ fn limit_cycle(h: f64) -> (f64, f64) {
     let mut doc = ScenarioDoc::parse(HUNTING, "hunting.toml").expect("scenario");
     doc.set("run.duration=4.0").expect("duration");
     doc.set(&format!("run.step={h:e}")).expect("step");
-    let contact = ContactConfig::from_doc(&doc).expect("contact");
-    let mut r = CoachRun::from_doc(
-        &doc,
-        railcosim_track::config::TrackConfig::from_scenario(&doc).expect("track"),
-        (0..8).map(|_| contact.build()).collect(),
-    )
-    .expect("settled coach");
-    r.run().expect("run");
+    let r = common::run_scenario(&doc);
     let t = r.coach.table.series("t").expect("t");
     let y = r.coach.table.series("ws1.y").expect("ws1.y");
     let from = t.iter().position(|&x| x > 2.0).expect("t > 2 s");

@@ -74,3 +74,17 @@ pub fn fixed_rig(p: CoachParams, h: f64) -> (Coach, railcosim_track::fixed::Fixe
     assert!(settled.unseated.is_empty());
     (coach, track, contacts)
 }
+
+/// The coach of a scenario settled and run in process with the scenario's own track and
+/// contact models (one contact model per wheel).
+pub fn run_scenario(doc: &railcosim_shared::ScenarioDoc) -> railcosim_vehicle::coach::setup::CoachRun {
+    let contact = railcosim_contact::model::ContactConfig::from_doc(doc).expect("contact");
+    let mut r = railcosim_vehicle::coach::setup::CoachRun::from_doc(
+        doc,
+        railcosim_track::config::TrackConfig::from_scenario(doc).expect("track"),
+        (0..8).map(|_| contact.build()).collect(),
+    )
+    .expect("settled coach");
+    r.run().expect("run");
+    r
+}
