@@ -137,7 +137,10 @@ fn flexible_wheelsets_centred_settle_and_widen_the_rim_rail_angle() {
         a
     };
     let rr = angles(&[], "coach-rr");
-    let fr = angles(&["--set", "vehicle.wheelsets=flexible"], "coach-fr");
+    let fr = angles(
+        &["--set", "vehicle.wheelsets=flexible", "--set", "run.step=1e-4"],
+        "coach-fr",
+    );
     // RR: the rim stands upright on the 1:40 rail head, atan(1/40) = 24.995 mrad.
     for a in &rr {
         assert!((a - 24.995).abs() < 0.01, "RR rim-rail angle {a} mrad");

@@ -34,12 +34,14 @@ pub enum VehicleConfig {
     },
 }
 
-/// The largest macro step with flexible wheelsets, s. Measured (`railcosim run hunting --set
-/// vehicle.wheelsets=flexible --set run.duration=1`): at 1e-4 and 2.5e-4 s the coach hunts
-/// (±11.6 mm at 5.0 Hz at 1e-4 s); at 5e-4 s every speed of 330–400 km/h derails within 0.8 s
-/// (a wheelset climbs the flange): the explicit coupling of the rim modes to the contact
-/// stiffness is unstable there.
-pub const FLEXIBLE_MAX_STEP_S: f64 = 2.5e-4;
+/// The largest macro step with flexible wheelsets, s. Measured (`railcosim study kaiser2012
+/// --quick --configs FR,FF`, `railcosim run hunting --set vehicle.wheelsets=flexible`): at 5e-4 s
+/// every speed of 330–400 km/h derails within 0.8 s (a wheelset climbs the flange); at 2.5e-4 s
+/// the flange impacts give lateral forces of 1.3–3.4 MN and 365 km/h derails after 2.4 s; at
+/// 1e-4 s the coach hunts with 87–94 kN peak lateral forces on the leading wheelset (±11.6 mm at
+/// 5.0 Hz, 1 s): the explicit coupling of the rim modes to the flange contact's stiffness needs
+/// the small step.
+pub const FLEXIBLE_MAX_STEP_S: f64 = 1e-4;
 
 impl CoachParams {
     /// Reads the coach's `[vehicle]` keys; unknown keys are refused.
@@ -73,7 +75,7 @@ impl CoachParams {
                     format!(
                         "{step} s is too large for flexible wheelsets (vehicle.wheelsets = \"flexible\"): \
                          at most {FLEXIBLE_MAX_STEP_S} s (the rim modes coupled to the contact stiffness \
-                         lose stability above; measured: 5e-4 s derails the hunting coach)"
+                         lose stability above; measured: 2.5e-4 s gives MN flange forces and derails the hunting coach)"
                     ),
                 ));
             }

@@ -92,7 +92,7 @@ mod tests {
         assert_eq!(Config::RR.sets(), ["vehicle.wheelsets=rigid", "track.model=rigid"]);
         assert_eq!(
             Config::FF.sets(),
-            ["vehicle.wheelsets=flexible", "track.model=flexible", "run.step=0.00025"]
+            ["vehicle.wheelsets=flexible", "track.model=flexible", "run.step=0.0001"]
         );
         assert_eq!(Config::parse_list("ff, rr,FF").unwrap(), [Config::FF, Config::RR]);
         assert!(Config::parse_list("RX").unwrap_err().to_string().contains("RX"));
