@@ -5,7 +5,8 @@
 //! Every run is an ordinary run folder under the study's folder (`<config>/centred`,
 //! `<config>/hunting-<v>kmh`), so each can be opened, plotted or re-run on its own. All
 //! configurations are checked (scenario keys) before the first run starts. The runs go one
-//! after the other: a run is already ten processes on this 2-core machine.
+//! after the other unless `--jobs N` lets N runs of a sweep go at once (a run is already ten
+//! processes; on 2 cores measure before choosing it).
 //!
 //! Rooms: [`config`] (the configurations as scenario keys), [`centred`] and [`hunting`] (one
 //! run each and what is read from it; the bisection), [`paper`] (the paper's figures),
