@@ -438,26 +438,9 @@ fn builtin_statics_is_symmetric_and_converged() {
 }
 
 fn builtin_modal(max_freq: f64, harmonics: usize) -> (super::modal::ModalWheelset, Section) {
-    use super::statics::{builtin_case, nearest, rim_nodes};
     let section = builtin::section(builtin::MESH_SIZE);
     let set = ModeSet::compute(&section, harmonics, max_freq).expect("modes");
-    let case = builtin_case(&section, 1.0, harmonics);
-    let m = &set.mesh;
-    let points: Vec<usize> = case.contacts.iter().map(|&p| nearest(m, p)).collect();
-    let rims = vec![rim_nodes(m, 1.0), rim_nodes(m, -1.0)];
-    let journals: Vec<Vec<usize>> = case
-        .journals
-        .iter()
-        .map(|j| {
-            (0..m.nodes.len())
-                .filter(|&i| (m.nodes[i][0] - j[0]).abs() < 1e-7 && (m.nodes[i][1] - j[1]).abs() <= 0.5 * j[2] + 1e-7)
-                .collect()
-        })
-        .collect();
-    (
-        super::modal::ModalWheelset::new(&set, &points, &rims, &journals, 0.0),
-        section,
-    )
+    (super::modal::ModalWheelset::builtin(&set, 0.0), section)
 }
 
 /// A free spinning flexible wheelset without damping (axle-frame equations, 300 km/h) keeps the
