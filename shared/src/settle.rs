@@ -9,7 +9,9 @@
 //! measured from the loaded static position, see [`crate::TrackModel::settle`]), every contact
 //! solves its wheel and publishes its `ContactResult`. In one process, [`LocalOracle`] calls the
 //! contact models directly on fixed rail states. Either way the contacts are the run's own
-//! models, so a replaced contact process starts at its own equilibrium.
+//! models, so a replaced contact process starts at its own equilibrium. The last exchange is the
+//! vehicle's undisturbed static equilibrium (a vehicle that starts disturbed evaluates it once
+//! more at the end): the track tares its static position to those loads.
 //!
 //! The vehicle reports the outcome as a [`SettleReport`] (`StatusKind::Settled`), which the
 //! launcher writes to `summary.json`.

@@ -43,9 +43,12 @@
 //!
 //! F, M the forces and moments on the rails (opposite to the contact results) at the contact
 //! reference points p, c the body's reference point (track centre at rail-top level). The preload
-//! P (which also carries the body's own weight) is tared to the contact loads of the first step
-//! unless `static_wheel_load` fixes it (P_z = 2 Q): the rails start at rest at z = 0, the loaded
-//! position, as the vehicle starts in its static equilibrium.
+//! P (which also carries the body's own weight) is tared to the contact loads of the settle
+//! phase's last exchange — the vehicle's undisturbed static equilibrium — or, without a settle
+//! phase, of the first step, unless `static_wheel_load` fixes it (P_z = 2 Q): the rails start at
+//! rest at z = 0, the loaded position, as the vehicle starts in its static equilibrium. A start
+//! with a disturbed wheelset (the hunting scenario) loads the rails differently at step 0, and
+//! that difference moves them; taring to it would make the disturbed loads the static ones.
 //!
 //! # Rail states
 //!
@@ -463,6 +466,17 @@ impl TrackModel for RigidTrack {
         }
     }
 
+    /// Tares the preload to the loads of every settle exchange in turn (the track stays at
+    /// rest): the last one, the vehicle's undisturbed static equilibrium, remains, so a
+    /// disturbed start does not shift the track's static position (`static_wheel_load` fixes
+    /// the preload instead).
+    fn settle(&mut self, contacts: &[ContactResult]) -> Result<(), ModelError> {
+        if self.p.static_wheel_load.is_none() && contacts.len() >= 2 * self.state.len() {
+            self.tare(contacts);
+        }
+        Ok(())
+    }
+
     fn record(&mut self, n: u64, _contacts: &[ContactResult]) {
         if n.is_multiple_of(self.output_every) {
             let mut row = vec![self.t];
@@ -533,7 +547,8 @@ impl TrackModel for RigidTrack {
             });
         }
         if self.preload.is_none() {
-            // Tare: the rails are at rest in the loaded position under the first step's loads.
+            // Tare without a settle phase: the rails are at rest in the loaded position under
+            // the first step's loads.
             let pre = (0..nb)
                 .map(|j| {
                     let g = self.contact_force(j, &self.state[j], &lins, 0.0);

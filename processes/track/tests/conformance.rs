@@ -18,6 +18,8 @@
 //! - the track is linear: twice the extra force, twice the response (to 1e-4 of the response:
 //!   a rolled rigid track moves its rail heads laterally by b (1 − cos φ));
 //! - it does not gain energy: after the push is taken away, the motion decays;
+//! - its static position is that of the settle phase's last loads: a run that starts disturbed
+//!   (pushed at step 0) returns there once the push is gone;
 //!
 //! The response to a push is the history with the push minus the history without it (for the
 //! rigid bodies the latter is zero).
@@ -325,6 +327,45 @@ fn gains_no_energy<F: Fixture>() {
     }
 }
 
+fn a_disturbed_start_returns_to_the_settled_position<F: Fixture>() {
+    // The settle phase ends at the static loads (an earlier exchange at other loads does not
+    // count); the run starts disturbed: wheel 0 pushed by (5, 20) kN for the first 5 ms, step 0
+    // included. Once that has died out the rails are where the static loads alone keep them:
+    // over the last 30 ms of 0.3 s the mean displacement differs from the undisturbed run's by
+    // less than a tenth of the push's largest effect. A track that took the disturbed step 0 as
+    // its static position would sit displaced by the push's static deflection.
+    let (steps, off) = (3050usize, 50u64);
+    let base = history::<F>(steps as u64, None, 0, 0);
+    let mut m = F::build();
+    let mut rails = vec![RailState::default(); 8];
+    m.rail_states(&mut rails);
+    m.settle(&contacts(&rails, Some((0, -3e3, 10e3)))).expect("settle exchange");
+    m.settle(&contacts(&rails, None)).expect("settle exchange");
+    let mut h = Vec::new();
+    for n in 0..steps as u64 {
+        m.rail_states(&mut rails);
+        h.push(rails.clone());
+        let c = contacts(&rails, if n < off { Some((0, 5e3, 20e3)) } else { None });
+        m.record(n, &c);
+        m.advance(n, &c).unwrap_or_else(|e| panic!("{}: {e}", F::MODEL));
+    }
+    let effect = |k: usize| {
+        h.iter()
+            .zip(&base)
+            .fold(0.0f64, |a, (r, b)| a.max((r[0].displacement[k] - b[0].displacement[k]).abs()))
+    };
+    let window = steps - 300..steps;
+    for k in [1, 2] {
+        let mean = |x: &[Vec<RailState>]| x[window.clone()].iter().map(|r| r[0].displacement[k]).sum::<f64>() / 300.0;
+        let (offset, largest) = ((mean(&h) - mean(&base)).abs(), effect(k));
+        assert!(
+            offset <= 0.1 * largest + 1e-12,
+            "{}: displacement {k} sits {offset} m from the settled position after the start's push (largest effect {largest} m)",
+            F::MODEL
+        );
+    }
+}
+
 fn deterministic<F: Fixture>() {
     let a = history::<F>(200, Some((3, -4e3, 15e3)), 20, 120);
     let b = history::<F>(200, Some((3, -4e3, 15e3)), 20, 120);
@@ -357,6 +398,10 @@ macro_rules! conformance {
             #[test]
             fn gains_no_energy() {
                 super::gains_no_energy::<$fixture>();
+            }
+            #[test]
+            fn a_disturbed_start_returns_to_the_settled_position() {
+                super::a_disturbed_start_returns_to_the_settled_position::<$fixture>();
             }
             #[test]
             fn deterministic() {

@@ -41,9 +41,11 @@ pub trait TrackModel {
     fn record(&mut self, n: u64, contacts: &[ContactResult]);
     fn advance(&mut self, n: u64, contacts: &[ContactResult]) -> Result<(), ModelError>;
     /// Takes the contact results of one exchange of the settle phase ([`crate::settle`]); the
-    /// next exchange publishes [`TrackModel::rail_states`] again. Default: nothing, the track
-    /// stays where it is (its displacements are measured from the loaded static position, and
-    /// the preload balances the loads of the run's first step).
+    /// next exchange publishes [`TrackModel::rail_states`] again. The last exchange is the
+    /// vehicle's undisturbed static equilibrium: a track whose displacements are measured from
+    /// the loaded static position tares to those loads (the rigid and the flexible track do),
+    /// not to those of step 0, which a disturbed start changes. Default: nothing, the track
+    /// stays where it is.
     fn settle(&mut self, _contacts: &[ContactResult]) -> Result<(), ModelError> {
         Ok(())
     }

@@ -13,6 +13,16 @@
 
 use std::path::Path;
 
+/// The step of every hunting run of the study, s, in all four configurations alike. The
+/// `hunting` scenario's 5e-4 s converges the 400 km/h limit cycle but not the onset of hunting:
+/// the RR coach at 250 km/h, 3 mm disturbance, FASTSIM, hunts at ±7.1 mm with 5e-4 s and decays
+/// with 2.5e-4 s and 1e-4 s (at 280 km/h it hunts, ±7.5 mm, with 1e-4 s); the explicit coupling
+/// of the light rigid-rails body (89 kg laterally on 27.6 MN/m, behind a 1e9 N/m contact) feeds
+/// the hunting mode at the large step. Flexible wheelsets need 1e-4 s anyway
+/// (`railcosim_vehicle::config::FLEXIBLE_MAX_STEP_S`), so the configurations differ only in
+/// their flexibilities, not in their step (docs/study.md).
+pub const HUNTING_STEP_S: f64 = 1.0e-4;
+
 use railcosim_shared::output::Table;
 use serde::Serialize;
 
@@ -41,6 +51,8 @@ pub struct HuntPoint {
 /// Runs `config` at `kmh` in `dir`.
 pub fn run(study: &Study, config: Config, kmh: f64, dir: &Path, sweep: bool) -> anyhow::Result<HuntPoint> {
     let mut sets = config.sets();
+    sets.retain(|s| !s.starts_with("run.step="));
+    sets.push(format!("run.step={HUNTING_STEP_S}"));
     sets.push(format!("vehicle.speed={}", kmh / 3.6));
     sets.push(format!("run.duration={}", study.hunting_duration_s));
     sets.push(format!("contact.model={}", study.hunting_contact));

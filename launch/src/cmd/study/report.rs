@@ -311,6 +311,33 @@ fn comparison(h: &mut String, r: &StudyResults) {
                 .map_or("–".into(), |v| format!("{:+.1} mm", v - p.rr_sharp_bends_mm)),
         );
     }
+    // The orderings of the nonlinear critical speeds against RR's, where both are bracketed.
+    let rr_bracket = cfg("RR").map(|c| c.hunting.critical_speed_kmh);
+    for name in ["FR", "RF", "FF"] {
+        let Some(b) = cfg(name).map(|c| c.hunting.critical_speed_kmh) else {
+            continue;
+        };
+        let order = match rr_bracket.map(|r| below(&b, &r)) {
+            Some(Some(true)) => format!("{name} lower"),
+            Some(Some(false)) if rr_bracket.is_some_and(|r| below(&r, &b) == Some(true)) => format!("{name} higher"),
+            Some(Some(false)) => "brackets overlap".into(),
+            _ => "not bracketed".into(),
+        };
+        row(
+            &format!("nonlinear critical speed {name} vs RR"),
+            format!("{name} lower (flexible configurations hunt at lower speeds)"),
+            format!(
+                "{name} {} / RR {}",
+                bracket_text(&b),
+                rr_bracket.map_or("not run".into(), |r| bracket_text(&r))
+            ),
+            if order == format!("{name} lower") {
+                "same ordering".into()
+            } else {
+                order
+            },
+        );
+    }
     let peak = |n: &str| {
         cfg(n).and_then(|c| {
             c.hunting
@@ -343,6 +370,14 @@ fn comparison(h: &mut String, r: &StudyResults) {
          runs' contact model is in the settings above (FASTSIM's parabolic pressure on one \
          equivalent ellipse has no two pressure maxima).</p>",
     );
+}
+
+/// Whether bracket `a` lies wholly at or below bracket `b` (None: either has an open end).
+fn below(a: &super::hunting::Bracket, b: &super::hunting::Bracket) -> Option<bool> {
+    match (a, b) {
+        ([Some(_), Some(a_hi)], [Some(b_lo), Some(_)]) => Some(a_hi <= b_lo),
+        _ => None,
+    }
 }
 
 fn names(v: &[&str]) -> String {

@@ -51,11 +51,18 @@
 //!
 //! # Settle and tare
 //!
-//! The settle phase runs with the track as it is: zero displacement (the default
-//! [`TrackModel::settle`]). The vehicle settles against the rails in place; at step 0 the track
-//! tares itself as the rigid track does: it takes the static deflection under the loads of step
-//! 0 at the wheels' positions (K z = f per Bloch block, ż = z̈ = 0) and measures the published
-//! pose from there (the offsets p_i(x_i(0)), one per wheel). Why this and not an iteration of
+//! The settle phase runs with the track as it is: zero displacement. The vehicle settles
+//! against the rails in place; the track keeps the head loads of every settle exchange
+//! ([`TrackModel::settle`]), and at step 0 it tares itself as the rigid track does: it takes the
+//! static deflection under the loads of the settle phase's last exchange (the coach's
+//! undisturbed static equilibrium; the loads of step 0 if there was no settle phase) at the
+//! wheels' positions (K z = f per Bloch block, ż = z̈ = 0) and measures the published pose from
+//! there (the offsets p_i(x_i(0)), one per wheel). The loads of step 0 differ from those when
+//! the run starts disturbed (the hunting scenario's 3 mm): the difference starts the motion.
+//! Taring to the disturbed loads instead would make the disturbed state the track's zero for
+//! the whole run: once the disturbance has died out the heads under the leading wheelset would
+//! sit rolled by the difference (≈ 0.8 mrad, left and right the same way: rim–rail angles 24.1
+//! and 25.7 mrad instead of 25.0, measured at 250 km/h), which biases the contact geometry. Why this and not an iteration of
 //! track deflection and vehicle seating: the track is linear, so its static deflection under
 //! given loads is one solve, and the vehicle's equilibrium on rails moved rigidly by that
 //! deflection is its equilibrium on the rails in place moved by the same amount — the wheel
@@ -177,6 +184,8 @@ pub struct FlexibleTrack {
     compliance: [Vec<Matrix6<f64>>; 2],
     wheels: Vec<Wheel>,
     tared: bool,
+    /// The head loads of the settle phase's last exchange: the tare's loads.
+    settle_loads: Option<Vec<Vector6<f64>>>,
     step: u64,
     output_every: u64,
     pub table: Table,
@@ -285,10 +294,32 @@ impl FlexibleTrack {
             compliance,
             wheels,
             tared: false,
+            settle_loads: None,
             step: 0,
             output_every: output_every.max(1),
             table: Table::new(columns),
         })
+    }
+
+    /// The generalised loads on the rail heads (force and moment about the crown under each
+    /// wheel, from the contact results of step n), and the arms from the crowns to the
+    /// contacts' reference points.
+    fn head_loads(&self, n: u64, contacts: &[ContactResult]) -> (Vec<Vector6<f64>>, Vec<Vector3<f64>>) {
+        let nw = self.wheels.len();
+        let mut q_now = Vec::with_capacity(nw);
+        let mut arms = Vec::with_capacity(nw);
+        for (i, c) in contacts.iter().enumerate().take(nw) {
+            let w = &self.wheels[i];
+            let side = if w.rail == 0 { 1.0 } else { -1.0 };
+            let d = self.published(w);
+            let crown = Vector3::new(self.x_at(i, n) + d[0], side * self.rail_half_spacing + d[1], d[2]);
+            let r = v3(c.reference_point) - crown;
+            let (f, m) = (v3(c.force), v3(c.moment));
+            let mc = -m - r.cross(&f);
+            q_now.push(Vector6::new(-f.x, -f.y, -f.z, mc.x, mc.y, mc.z));
+            arms.push(r);
+        }
+        (q_now, arms)
     }
 
     fn x_at(&self, w: usize, step: u64) -> f64 {
@@ -364,30 +395,20 @@ impl TrackModel for FlexibleTrack {
         let h = self.time.h;
         let a2 = 2.0 / h;
         // The loads of step n at the wheels' present positions.
-        let mut q_now = Vec::with_capacity(nw);
-        let mut arms = Vec::with_capacity(nw);
-        for (i, c) in contacts.iter().enumerate().take(nw) {
-            let w = &self.wheels[i];
-            let side = if w.rail == 0 { 1.0 } else { -1.0 };
-            let d = self.published(w);
-            let crown = Vector3::new(self.x_at(i, n) + d[0], side * self.rail_half_spacing + d[1], d[2]);
-            let r = v3(c.reference_point) - crown;
-            let (f, m) = (v3(c.force), v3(c.moment));
-            let mc = -m - r.cross(&f);
-            q_now.push(Vector6::new(-f.x, -f.y, -f.z, mc.x, mc.y, mc.z));
-            arms.push(r);
-        }
+        let (q_now, arms) = self.head_loads(n, contacts);
         if !self.tared {
-            // The tare: at rest in the static deflection under the loads of step 0.
+            // The tare: at rest in the static deflection under the loads of the settle phase's
+            // last exchange (the undisturbed static equilibrium), or of step 0 without one.
+            let tare = self.settle_loads.take().unwrap_or_else(|| q_now.clone());
             let loads: Vec<HeadLoad> = (0..nw)
                 .map(|i| HeadLoad {
                     rail: self.wheels[i].rail,
                     x: self.x_at(i, n),
-                    load: std::array::from_fn(|k| q_now[i][k]),
+                    load: std::array::from_fn(|k| tare[i][k]),
                 })
                 .collect();
             self.time.rest_under(&loads);
-            for (i, q) in q_now.iter().enumerate() {
+            for (i, q) in tare.iter().enumerate() {
                 let x = self.x_at(i, n);
                 let (p, _) = self.time.pose(self.wheels[i].rail, x);
                 let w = &mut self.wheels[i];
@@ -397,12 +418,13 @@ impl TrackModel for FlexibleTrack {
                 w.used = *q;
             }
             self.tared = true;
-        } else {
-            for (w, q) in self.wheels.iter().zip(&q_now) {
-                let delta: [f64; 6] = std::array::from_fn(|k| q[k] - w.used[k]);
-                if delta.iter().any(|v| *v != 0.0) {
-                    self.time.correct_start(w.rail, &w.hs, &delta);
-                }
+        }
+        // Loads that differ from those the state was computed with (at step 0: a disturbed
+        // start against the tare) start the step from the corrected state.
+        for (w, q) in self.wheels.iter().zip(&q_now) {
+            let delta: [f64; 6] = std::array::from_fn(|k| q[k] - w.used[k]);
+            if delta.iter().any(|v| *v != 0.0) {
+                self.time.correct_start(w.rail, &w.hs, &delta);
             }
         }
         // The contacts' linearisations and the wheels' reconstructed motion over the step.
@@ -495,6 +517,15 @@ impl TrackModel for FlexibleTrack {
             return Err(TrackError::FlexibleDiverged { t: (n + 1) as f64 * h }.into());
         }
         self.step = n + 1;
+        Ok(())
+    }
+
+    /// Keeps the head loads of every settle exchange: the last one (the vehicle's undisturbed
+    /// static equilibrium) is the tare's. The track stays where it is meanwhile.
+    fn settle(&mut self, contacts: &[ContactResult]) -> Result<(), ModelError> {
+        if contacts.len() >= self.wheels.len() {
+            self.settle_loads = Some(self.head_loads(0, contacts).0);
+        }
         Ok(())
     }
 

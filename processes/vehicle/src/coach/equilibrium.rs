@@ -138,6 +138,7 @@ impl Coach {
                 }
                 let spins: Vec<f64> = (0..4).map(|j| self.state.v[WS + 6 * j + 5]).collect();
                 let flex = self.state.flex;
+                let centred = self.state;
                 self.state = saved;
                 self.state.flex = flex;
                 for (j, s) in spins.iter().enumerate() {
@@ -166,10 +167,21 @@ impl Coach {
                 }
                 self.settled = true;
                 let residual = results.iter().map(|r| (r.force[2] - q_load).abs()).fold(0.0, f64::max);
+                let wheel_loads = results.iter().map(|r| r.force[2]).collect();
+                let rolling_radii = results.iter().map(|r| r.patches[0].rolling_radius).collect();
+                if self.state.q != centred.q {
+                    // A disturbed start: the last exchange of the settle phase is the undisturbed
+                    // coach in its static equilibrium, the loads the track tares its static
+                    // position to (`TrackModel::settle`); the disturbance then moves it.
+                    let disturbed = std::mem::replace(&mut self.state, centred);
+                    self.wheel_states(&mut wheels);
+                    self.state = disturbed;
+                    oracle.evaluate(&wheels, &mut results)?;
+                }
                 return Ok(Settled {
                     datum: self.datum,
-                    wheel_loads: results.iter().map(|r| r.force[2]).collect(),
-                    rolling_radii: results.iter().map(|r| r.patches[0].rolling_radius).collect(),
+                    wheel_loads,
+                    rolling_radii,
                     iterations: it,
                     seat_iterations,
                     residual,

@@ -72,8 +72,10 @@
 //! the contact interface (wheel states → contact results → vertical residual Σ F_z − 8 Q, corrected
 //! with the results' stiffness K_zz), which also sets each wheelset's spin rate χ̇ / (1 − ξ) from
 //! the results' longitudinal creepage ξ so that no longitudinal creep force acts; a laterally disturbed wheelset is then seated on the rails by
-//! a 2×2 Newton solve on its height and roll (both wheels carry Q). The rigid track tares its
-//! preload to the first step's loads (see `railcosim_track::rigid`), so the run starts at rest.
+//! a 2×2 Newton solve on its height and roll (both wheels carry Q). Then, if a wheelset was
+//! disturbed, one more exchange evaluates the undisturbed coach: the track tares its static
+//! position to the settle phase's last loads (see `railcosim_track::rigid`), so the rails start
+//! at rest in the static deflection of the centred coach and the disturbance moves them.
 //! Without a settle solve (a distributed run whose contact processes cannot be evaluated before
 //! the start) the datum starts from the scenario's `static_approach` or the Hertzian estimate
 //! 1.5 Q / k_n (k_n = `contact_stiffness`, 1e9 N/m), and the first `advance` makes one Newton step
