@@ -24,6 +24,10 @@ use serde::Serialize;
 
 use crate::cmd::run::{execute, prepare};
 
+/// The step at which the nonlinear critical speed of the coach is converged, s (the study's
+/// hunting step, `study::hunting::HUNTING_STEP_S`; docs/study.md).
+pub const CRITICAL_STEP_S: f64 = crate::cmd::study::hunting::HUNTING_STEP_S;
+
 #[derive(Debug, Args)]
 pub struct SweepArgs {
     /// Scenario file or built-in name (usually `hunting`).
@@ -105,6 +109,14 @@ pub fn command(args: &SweepArgs) -> anyhow::Result<()> {
     sets.push(format!("vehicle.speed={}", speeds[0] / 3.6));
     let first = prepare(Some(&args.scenario), &sets)?;
     let name = first.name.clone();
+    if first.run.step > CRITICAL_STEP_S * (1.0 + 1e-9) {
+        eprintln!(
+            "note: run.step = {:.1e} s; the onset of hunting converges at {CRITICAL_STEP_S:.0e} s (the RR coach \
+             hunts at 250 km/h with 5e-4 s and decays with 2.5e-4 and 1e-4 s): for a critical speed add \
+             --set run.step={CRITICAL_STEP_S:.0e}",
+            first.run.step
+        );
+    }
     let root = match (&args.resume, &args.out) {
         (Some(dir), _) => {
             if !dir.is_dir() {
