@@ -271,8 +271,28 @@ pub struct BemContact {
     pub fallbacks: usize,
     /// Grid of the warm-start data.
     warm_grid: Option<Grid>,
+    /// Pressure and traction of the solve before the last, on `warm_grid` (empty when there is
+    /// none): with the last solution they extrapolate the start of the next solve.
+    hist_p: Vec<f64>,
+    hist_tx: Vec<f64>,
+    hist_ty: Vec<f64>,
+    /// Start from the linear extrapolation of the last two solutions (see
+    /// [`BemContact::set_extrapolation`]).
+    extrapolate: bool,
     /// Buffer of the cropped gap field.
     sub: GapField,
+}
+
+/// Largest relative change Σ|p_n − p_{n−1}| / Σ p_n between the last two solutions for which
+/// the next start is extrapolated (beyond it the patch jumped: the last solution alone is the
+/// better start).
+const EXTRAPOLATE_MAX_CHANGE: f64 = 0.25;
+
+/// The start 2 a − b (the linear extrapolation of the sequence b, a) written into `a`.
+fn extrapolate_into(a: &mut [f64], b: &[f64]) {
+    for (x, y) in a.iter_mut().zip(b) {
+        *x = 2.0 * *x - y;
+    }
 }
 
 /// Values of `old` at the element centres of `new` (nearest element; 0 outside `old`).
@@ -308,6 +328,10 @@ impl BemContact {
             approach: None,
             fallbacks: 0,
             warm_grid: None,
+            hist_p: Vec::new(),
+            hist_tx: Vec::new(),
+            hist_ty: Vec::new(),
+            extrapolate: true,
             sub: GapField {
                 grid: Grid::default(),
                 frame: crate::grid::ContactFrame {
@@ -329,6 +353,21 @@ impl BemContact {
         self.ty.clear();
         self.approach = None;
         self.warm_grid = None;
+        self.hist_p.clear();
+        self.hist_tx.clear();
+        self.hist_ty.clear();
+    }
+
+    /// Whether a warm solve starts from the linear extrapolation 2 x_n − x_{n−1} of the last
+    /// two solutions (pressure clipped at 0, traction projected on the new traction bound)
+    /// instead of x_n alone (on by default, fast solvers only). A running simulation steps the
+    /// pose smoothly, so the extrapolation's error is second order in the step instead of
+    /// first: fewer iterations to the same tolerance. It changes only the start; the converged
+    /// answer is the same within the solvers' tolerances (test `tests/warm_start.rs`). Not
+    /// used after a jump (the last two pressures differ by more than
+    /// [`EXTRAPOLATE_MAX_CHANGE`]), nor for the Gauss–Seidel baselines.
+    pub fn set_extrapolation(&mut self, on: bool) {
+        self.extrapolate = on;
     }
 
     /// Forget kernels and warm start.
@@ -369,6 +408,13 @@ impl BemContact {
             if self.tx.len() == old.len() {
                 self.tx = remap(&old, &self.tx, grid);
                 self.ty = remap(&old, &self.ty, grid);
+            }
+            if self.hist_p.len() == old.len() {
+                self.hist_p = remap(&old, &self.hist_p, grid);
+            }
+            if self.hist_tx.len() == old.len() {
+                self.hist_tx = remap(&old, &self.hist_tx, grid);
+                self.hist_ty = remap(&old, &self.hist_ty, grid);
             }
         }
         self.warm_grid = Some(*grid);
@@ -500,6 +546,23 @@ impl BemContact {
             return Err(ContactError::BadInput("internal: kernel cache missing".into()));
         };
         let n = grid.len();
+        // Extrapolated start (fast solvers): only from two solutions on this grid that differ
+        // by a step, not a jump.
+        let fast = settings.solver == Solver::Fast;
+        let extrap = fast && self.extrapolate && self.p.len() == n && self.hist_p.len() == n && {
+            let (mut d, mut s) = (0.0, 0.0);
+            for (a, b) in self.p.iter().zip(&self.hist_p) {
+                d += (a - b).abs();
+                s += a;
+            }
+            s > 0.0 && d <= EXTRAPOLATE_MAX_CHANGE * s
+        };
+        // The last solution becomes the history of the next solve.
+        let last_p = if fast { self.p.clone() } else { Vec::new() };
+        if extrap {
+            extrapolate_into(&mut self.p, &self.hist_p);
+            self.p.iter_mut().for_each(|v| *v = v.max(0.0));
+        }
         // Normal problem.
         let ns = match settings.solver {
             Solver::Gs => solve_gs(
@@ -528,6 +591,22 @@ impl BemContact {
         } else {
             None
         };
+        // Extrapolated traction, projected on the new bound |τ| <= μ p.
+        let extrap_t = (extrap && warm.is_some() && self.hist_tx.len() == n).then(|| {
+            let (mut ex, mut ey) = (self.tx.clone(), self.ty.clone());
+            extrapolate_into(&mut ex, &self.hist_tx);
+            extrapolate_into(&mut ey, &self.hist_ty);
+            for ((a, b), p) in ex.iter_mut().zip(ey.iter_mut()).zip(&ns.pressure) {
+                let g = mu * p.max(0.0);
+                let r = a.hypot(*b);
+                if r > g {
+                    let f = if r > 0.0 { g / r } else { 0.0 };
+                    *a *= f;
+                    *b *= f;
+                }
+            }
+            (ex, ey)
+        });
         let first = match settings.solver {
             Solver::Gs => {
                 let tg = cache.tgs.get_or_insert_with(|| TangGs::new(&cache.kernel));
@@ -535,7 +614,20 @@ impl BemContact {
             }
             Solver::Fast => {
                 let tf = cache.tfft.get_or_insert_with(|| TangFft::new(&cache.kernel));
-                tf.solve(&cache.kernel, &ns.pressure, &roll, settings.tangential_control, warm)
+                let ctl = settings.tangential_control;
+                match &extrap_t {
+                    // From the extrapolation, and should that fail, from the last solution.
+                    Some((ex, ey)) => match tf.solve(&cache.kernel, &ns.pressure, &roll, ctl, Some((ex, ey))) {
+                        Err(ContactError::NotConverged { iterations, .. }) => {
+                            tf.solve(&cache.kernel, &ns.pressure, &roll, ctl, warm).map(|mut t| {
+                                t.iterations += iterations;
+                                t
+                            })
+                        }
+                        r => r,
+                    },
+                    None => tf.solve(&cache.kernel, &ns.pressure, &roll, ctl, warm),
+                }
             }
         };
         let ts = match first {
@@ -559,6 +651,16 @@ impl BemContact {
             }
             Err(e) => return Err(e),
         };
+        if fast {
+            self.hist_p = last_p;
+            if self.tx.len() == n {
+                self.hist_tx = std::mem::take(&mut self.tx);
+                self.hist_ty = std::mem::take(&mut self.ty);
+            } else {
+                self.hist_tx.clear();
+                self.hist_ty.clear();
+            }
+        }
         self.tx.clone_from(&ts.tx);
         self.ty.clone_from(&ts.ty);
         let da = grid.element_area();
