@@ -215,16 +215,25 @@ pub fn slip_solve(s0: [f64; 2], c: [f64; 2], g: f64) -> [f64; 2] {
         return [0.0, 0.0];
     }
     // With τ = −g e, s = s0 − g c e ∥ e, i.e. e_k = s0_k/(σ + g c_k), σ = |s|, the root of
-    // f(σ) = Σ s0_k²/(σ + g c_k)² − 1, convex decreasing: Newton converges monotonically from
-    // any start with f ≥ 0, e.g. σ0 = max(0, |s0| − g max c) (there σ0 + g c_k ≤ |s0|),
-    // which is the root when c_x = c_y.
+    // S(σ) = Σ s0_k²/(σ + g c_k)² = 1. Newton runs on ψ(σ) = S^(−1/2) − 1 instead of S − 1:
+    // S^(−1/2) = |s0|⁻¹ (Σ w_k (σ + g c_k)⁻²)^(−1/2), w_k = s0_k²/|s0|², is a power mean
+    // (exponent −2) of the affine σ + g c_k, hence concave increasing in σ, and exactly linear
+    // when c_x = c_y. So Newton converges monotonically from any start with ψ ≤ 0, e.g.
+    // σ0 = max(0, |s0| − g max c) (there σ0 + g c_k ≤ |s0|), in one step when c_x = c_y and
+    // in a few otherwise (on S − 1, convex, it took many more from the same start).
     let mut sig = (s0[0].hypot(s0[1]) - g * c[0].max(c[1])).max(0.0);
     for _ in 0..50 {
         let d0 = sig + g * c[0];
         let d1 = sig + g * c[1];
-        let f = s0[0] * s0[0] / (d0 * d0) + s0[1] * s0[1] / (d1 * d1) - 1.0;
-        let df = -2.0 * (s0[0] * s0[0] / (d0 * d0 * d0) + s0[1] * s0[1] / (d1 * d1 * d1));
-        let step = f / df;
+        let (q0, q1) = (s0[0] * s0[0] / (d0 * d0), s0[1] * s0[1] / (d1 * d1));
+        let sum = q0 + q1;
+        let ds = -2.0 * (q0 / d0 + q1 / d1);
+        // ψ / ψ' with ψ' = −S^(−3/2) S'/2.
+        let r = sum.sqrt();
+        let step = -2.0 * sum * (1.0 - r) / ds;
+        if !step.is_finite() {
+            break;
+        }
         sig -= step;
         if step.abs() <= 1e-14 * (sig.abs() + g * c[0].max(c[1])) {
             break;
