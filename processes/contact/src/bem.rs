@@ -2,10 +2,13 @@
 //! problem on the undeformed gap of a [`GapField`] (Kalker's CONTACT approach under
 //! quasi-identity; Kaiser 2012 §2.3, eqs. 24–35).
 //!
-//! [`BemContact`] keeps the influence kernels and FFT plans of the last grid and the last
-//! pressure and traction as the warm start of the next call (a running simulation calls it
-//! every step with a slightly moved gap). Results are SI; [`PatchSolution`] has the
-//! distributions on the grid and the integral values.
+//! [`BemContact`] keeps the influence kernels and FFT plans of the last grids and the last two
+//! pressures and tractions: a running simulation calls it every step with a slightly moved
+//! gap, and the next solve starts from their linear extrapolation 2 x_n − x_{n−1}
+//! ([`BemContact::set_extrapolation`]; the last solution alone after a jump of the patch).
+//! The start changes the iterations only, not the answer beyond the solvers' tolerances.
+//! Results are SI; [`PatchSolution`] has the distributions on the grid and the integral
+//! values.
 
 pub use crate::error::ContactError;
 use std::time::Instant;

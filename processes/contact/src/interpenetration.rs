@@ -86,9 +86,15 @@ fn rail_hit(rail: &Profile, rp: &RailPlacement, q: &Vector3<f64>, n: &Vector3<f6
             break;
         }
     }
-    (last < LOOSE)
-        .then_some(t)
-        .filter(|&t| rail.eval(u0 + t * du).is_some())
+    (last < LOOSE).then_some(t).filter(|&t| in_domain(rail, u0 + t * du))
+}
+
+/// Whether `u` is in the domain of `profile` (where [`Profile::eval`] is `Some`), without
+/// evaluating it.
+#[inline]
+fn in_domain(profile: &Profile, u: f64) -> bool {
+    let (lo, hi) = profile.domain();
+    u >= lo && u <= hi
 }
 
 /// Parameter t at which q + t n meets the wheel surface (the part below the axle).
@@ -125,7 +131,7 @@ fn wheel_hit(wheel: &Profile, wp: &WheelPlacement, q: &Vector3<f64>, n: &Vector3
     let w = a + d * t;
     (last < LOOSE && w.z < 0.0)
         .then_some(t)
-        .filter(|_| wheel.eval(wp.profile_s(w.y)).is_some())
+        .filter(|_| in_domain(wheel, wp.profile_s(w.y)))
 }
 
 /// Normal gap at q along n, m; None where the line misses a surface.
