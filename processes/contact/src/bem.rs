@@ -368,7 +368,9 @@ impl BemContact {
     /// first: fewer iterations to the same tolerance. It changes only the start; the converged
     /// answer is the same within the solvers' tolerances (test `tests/warm_start.rs`). Not
     /// used after a jump (the last two pressures differ by more than
-    /// [`EXTRAPOLATE_MAX_CHANGE`]), nor for the Gauss–Seidel baselines.
+    /// [`EXTRAPOLATE_MAX_CHANGE`]), nor when they differ by less than ten normal tolerances (a
+    /// pose standing still: the last solution is converged already), nor for the Gauss–Seidel
+    /// baselines.
     pub fn set_extrapolation(&mut self, on: bool) {
         self.extrapolate = on;
     }
@@ -558,7 +560,9 @@ impl BemContact {
                 d += (a - b).abs();
                 s += a;
             }
-            s > 0.0 && d <= EXTRAPOLATE_MAX_CHANGE * s
+            // A change within a few normal tolerances (a pose that stands still) is solver
+            // noise: extrapolating it only disturbs a start that is already converged.
+            s > 0.0 && d <= EXTRAPOLATE_MAX_CHANGE * s && d > 10.0 * settings.normal_control.tol * s
         };
         // The last solution becomes the history of the next solve.
         let last_p = if fast { self.p.clone() } else { Vec::new() };
