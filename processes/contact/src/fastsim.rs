@@ -40,8 +40,38 @@ pub struct FastsimSolution {
     pub n_slip: usize,
 }
 
-/// FASTSIM with nx cells per strip and ny strips.
-pub fn fastsim(
+/// The totals of a FASTSIM solution without its cell arrays ([`fastsim_totals`]): what the
+/// contact model needs every step; the arrays are built only for a recorded distribution.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FastsimTotals {
+    pub fx: f64,
+    pub fy: f64,
+    pub mz: f64,
+    pub power: f64,
+    /// Largest power density of a cell, W/m².
+    pub max_power_density: f64,
+    pub n_slip: usize,
+    /// Cells inside the ellipse (all of them: the strips cover it).
+    pub n_contact: usize,
+}
+
+/// One cell of the march: index, centre, area, pressure, traction, state, power density.
+struct Cell {
+    i: usize,
+    x: f64,
+    y: f64,
+    area: f64,
+    pressure: f64,
+    tx: f64,
+    ty: f64,
+    state: ElementState,
+    power_density: f64,
+}
+
+/// The FASTSIM march over the strips (module docs), handing every cell to `cell`; the one loop
+/// behind [`fastsim`] and [`fastsim_totals`], so both give the same totals to the bit.
+#[allow(clippy::too_many_arguments)]
+fn march(
     h: &Hertz,
     g: f64,
     nu: f64,
@@ -50,7 +80,8 @@ pub fn fastsim(
     mu: f64,
     nx: usize,
     ny: usize,
-) -> Result<FastsimSolution, ContactError> {
+    mut cell: impl FnMut(&Cell),
+) -> Result<FastsimTotals, ContactError> {
     crate::hertz::check_material(g, nu)?;
     if !(mu >= 0.0) || !(speed > 0.0) || nx < 2 || ny < 2 {
         return Err(ContactError::BadInput(format!(
@@ -64,23 +95,14 @@ pub fn fastsim(
     let l3 = std::f64::consts::PI * a * a / (4.0 * g * (a * b).sqrt() * c.c23);
     let p0 = 2.0 * h.force / (std::f64::consts::PI * a * b);
     let dy = 2.0 * b / ny as f64;
-    let n = nx * ny;
-    let mut s = FastsimSolution {
-        nx,
-        ny,
-        x: vec![0.0; n],
-        y: vec![0.0; n],
-        area: vec![0.0; n],
-        pressure: vec![0.0; n],
-        tx: vec![0.0; n],
-        ty: vec![0.0; n],
-        state: vec![ElementState::Exterior; n],
-        power_density: vec![0.0; n],
+    let mut t = FastsimTotals {
         fx: 0.0,
         fy: 0.0,
         mz: 0.0,
         power: 0.0,
+        max_power_density: 0.0,
         n_slip: 0,
+        n_contact: nx * ny,
     };
     for iy in 0..ny {
         let y = -b + (iy as f64 + 0.5) * dy;
@@ -103,31 +125,100 @@ pub fn fastsim(
             } else {
                 (ax, ay_, ElementState::Adhesion)
             };
-            // Slip velocity from the elastic rate: s = V (L·(τ_adh − τ))/dx per component.
-            let (sx, sy) = if st == ElementState::Slip {
+            // Slip velocity from the elastic rate: s = V (L·(τ_adh − τ))/dx per component
+            // (zero in adhesion, and so the power density).
+            let power_density = if st == ElementState::Slip {
                 // Rigid slip plus elastic rate; L differs per component; use L1 / L2.
-                (speed * l1 * (ax - tx) / dx, speed * l2 * (ay_ - ty) / dx)
+                let (sx, sy) = (speed * l1 * (ax - tx) / dx, speed * l2 * (ay_ - ty) / dx);
+                ((tx * tx + ty * ty) * (sx * sx + sy * sy)).sqrt()
             } else {
-                (0.0, 0.0)
+                0.0
             };
-            s.x[i] = x;
-            s.y[i] = y;
-            s.area[i] = dx * dy;
-            s.pressure[i] = pr;
-            s.tx[i] = tx;
-            s.ty[i] = ty;
-            s.state[i] = st;
-            s.power_density[i] = ((tx * tx + ty * ty) * (sx * sx + sy * sy)).sqrt();
-            s.fx += tx * dx * dy;
-            s.fy += ty * dx * dy;
-            s.mz += (x * ty - y * tx) * dx * dy;
-            s.power += s.power_density[i] * dx * dy;
+            t.fx += tx * dx * dy;
+            t.fy += ty * dx * dy;
+            t.mz += (x * ty - y * tx) * dx * dy;
+            t.power += power_density * dx * dy;
+            t.max_power_density = t.max_power_density.max(power_density);
             if st == ElementState::Slip {
-                s.n_slip += 1;
+                t.n_slip += 1;
             }
+            cell(&Cell {
+                i,
+                x,
+                y,
+                area: dx * dy,
+                pressure: pr,
+                tx,
+                ty,
+                state: st,
+                power_density,
+            });
             px = tx;
             py = ty;
         }
     }
+    Ok(t)
+}
+
+/// The totals of [`fastsim`] without allocating its cell arrays (the same march).
+#[allow(clippy::too_many_arguments)]
+pub fn fastsim_totals(
+    h: &Hertz,
+    g: f64,
+    nu: f64,
+    creep: Creepage,
+    speed: f64,
+    mu: f64,
+    nx: usize,
+    ny: usize,
+) -> Result<FastsimTotals, ContactError> {
+    march(h, g, nu, creep, speed, mu, nx, ny, |_| {})
+}
+
+/// FASTSIM with nx cells per strip and ny strips.
+#[allow(clippy::too_many_arguments)]
+pub fn fastsim(
+    h: &Hertz,
+    g: f64,
+    nu: f64,
+    creep: Creepage,
+    speed: f64,
+    mu: f64,
+    nx: usize,
+    ny: usize,
+) -> Result<FastsimSolution, ContactError> {
+    let n = nx * ny;
+    let mut s = FastsimSolution {
+        nx,
+        ny,
+        x: vec![0.0; n],
+        y: vec![0.0; n],
+        area: vec![0.0; n],
+        pressure: vec![0.0; n],
+        tx: vec![0.0; n],
+        ty: vec![0.0; n],
+        state: vec![ElementState::Exterior; n],
+        power_density: vec![0.0; n],
+        fx: 0.0,
+        fy: 0.0,
+        mz: 0.0,
+        power: 0.0,
+        n_slip: 0,
+    };
+    let t = march(h, g, nu, creep, speed, mu, nx, ny, |c| {
+        s.x[c.i] = c.x;
+        s.y[c.i] = c.y;
+        s.area[c.i] = c.area;
+        s.pressure[c.i] = c.pressure;
+        s.tx[c.i] = c.tx;
+        s.ty[c.i] = c.ty;
+        s.state[c.i] = c.state;
+        s.power_density[c.i] = c.power_density;
+    })?;
+    s.fx = t.fx;
+    s.fy = t.fy;
+    s.mz = t.mz;
+    s.power = t.power;
+    s.n_slip = t.n_slip;
     Ok(s)
 }

@@ -148,7 +148,148 @@ pub fn regions_windowed(
     edge_gap: f64,
     ridge_share: f64,
 ) -> Option<Result<Regions, GeometryError>> {
-    scan(wheel, wp, rail, rp, Some((mask, edge_gap, ridge_share)))
+    scan(
+        wheel,
+        wp,
+        rail,
+        rp,
+        Some(Window {
+            mask,
+            lower: None,
+            edge_gap,
+            share: ridge_share,
+        }),
+    )
+}
+
+/// [`regions_windowed`] with a lower bound `lower[i]` of the rigid gap of every scan slice i
+/// of the mask (−∞: none): a slice is evaluated only where its bound does not prove it clear of
+/// the refinement threshold T, or where it is a neighbour of a slice below T (a refined cell's
+/// other end) or an edge of a run whose bound does not clear `edge_gap`. The slices left out
+/// lie above T, where [`regions_windowed`] uses them only to decide that their cells are not
+/// refined; so the regions are those of [`regions_windowed`] wherever the bounds hold (the
+/// geometry tables' bounds, [`crate::geometry_table::lookup`]; tested in
+/// `tests/geometry_table.rs`).
+#[allow(clippy::too_many_arguments)]
+pub fn regions_bounded(
+    wheel: &Profile,
+    wp: &WheelPlacement,
+    rail: &Profile,
+    rp: &RailPlacement,
+    mask: &[bool],
+    lower: &[f64],
+    edge_gap: f64,
+    ridge_share: f64,
+) -> Option<Result<Regions, GeometryError>> {
+    if lower.len() != mask.len() {
+        return None;
+    }
+    scan(
+        wheel,
+        wp,
+        rail,
+        rp,
+        Some(Window {
+            mask,
+            lower: Some(lower),
+            edge_gap,
+            share: ridge_share,
+        }),
+    )
+}
+
+/// The scan window of [`regions_windowed`] and [`regions_bounded`].
+#[derive(Clone, Copy)]
+struct Window<'a> {
+    mask: &'a [bool],
+    lower: Option<&'a [f64]>,
+    edge_gap: f64,
+    share: f64,
+}
+
+/// The refinement threshold of a windowed scan whose smallest coarse gap is `smallest`.
+fn window_threshold(smallest: f64, share: f64) -> f64 {
+    REFINE_FLOOR.max(share * (-smallest + 10e-6) + 5e-6)
+}
+
+/// The coarse slices of a bounded window (`lower` given): evaluated where needed (see
+/// [`regions_bounded`]), the others standing in with their bound as the gap. None where the
+/// scan cannot be trusted (an edge too close to the rail, no slice on the rail).
+fn bounded_coarse(
+    wheel: &Profile,
+    wp: &WheelPlacement,
+    rail: &Profile,
+    rp: &RailPlacement,
+    s_of: &dyn Fn(usize) -> f64,
+    w: &Window,
+    lower: &[f64],
+) -> Option<Vec<Option<GapSlice>>> {
+    let n = w.mask.len();
+    let mut coarse: Vec<Option<GapSlice>> = vec![None; n];
+    let mut done = vec![false; n];
+    let eval = |list: &[usize], coarse: &mut Vec<Option<GapSlice>>, done: &mut Vec<bool>| {
+        let s: Vec<f64> = list.iter().map(|&i| s_of(i)).collect();
+        for (&i, sl) in list.iter().zip(gap_slices(wheel, wp, rail, rp, &s)) {
+            coarse[i] = sl;
+            done[i] = true;
+        }
+    };
+    let in_mask = |i: usize| w.mask[i];
+    // 1. The slice of the smallest bound and its neighbours: an upper bound of the smallest gap.
+    let first = (0..n)
+        .filter(|&i| in_mask(i))
+        .min_by(|&a, &b| lower[a].total_cmp(&lower[b]))?;
+    let around: Vec<usize> = (first.saturating_sub(1)..=(first + 1).min(n - 1))
+        .filter(|&i| in_mask(i))
+        .collect();
+    eval(&around, &mut coarse, &mut done);
+    let gap = |o: &Option<GapSlice>| o.map_or(f64::INFINITY, |s| s.gap);
+    let known = around.iter().map(|&i| gap(&coarse[i])).fold(f64::INFINITY, f64::min);
+    // 2. Every slice whose bound does not clear the largest threshold the scan can have.
+    let floor = (0..n)
+        .filter(|&i| in_mask(i) && !done[i])
+        .map(|i| lower[i])
+        .fold(known, f64::min);
+    let reach = window_threshold(floor, w.share).min(w.edge_gap);
+    let below: Vec<usize> = (0..n)
+        .filter(|&i| in_mask(i) && !done[i] && !(lower[i] >= reach))
+        .collect();
+    eval(&below, &mut coarse, &mut done);
+    // 3. The edges of the mask's runs whose bound does not clear the edge gap.
+    let edges: Vec<usize> = (0..n)
+        .filter(|&i| in_mask(i) && !done[i])
+        .filter(|&i| (i > 0 && !w.mask[i - 1]) || (i + 1 < n && !w.mask[i + 1]))
+        .filter(|&i| !(lower[i] >= w.edge_gap))
+        .collect();
+    eval(&edges, &mut coarse, &mut done);
+    // 4. The other end of every cell that will be refined.
+    let smallest = (0..n)
+        .filter(|&i| done[i])
+        .map(|i| gap(&coarse[i]))
+        .fold(f64::INFINITY, f64::min);
+    if !smallest.is_finite() {
+        return None;
+    }
+    let t = window_threshold(smallest, w.share);
+    let ends: Vec<usize> = (0..n)
+        .filter(|&i| in_mask(i) && !done[i])
+        .filter(|&i| {
+            (i > 0 && done[i - 1] && gap(&coarse[i - 1]) < t) || (i + 1 < n && done[i + 1] && gap(&coarse[i + 1]) < t)
+        })
+        .collect();
+    eval(&ends, &mut coarse, &mut done);
+    // The rest stand in with their bound (>= reach >= t): never refined, never an end.
+    for i in (0..n).filter(|&i| in_mask(i) && !done[i]) {
+        coarse[i] = Some(GapSlice {
+            s: s_of(i),
+            gap: lower[i],
+            theta: 0.0,
+            u_rail: 0.0,
+            rail_point: Vector3::zeros(),
+            normal: Vector3::zeros(),
+        });
+    }
+    Some(coarse)
 }
 
 /// Never reached: a scan without a window always answers.
@@ -163,7 +304,7 @@ fn scan(
     wp: &WheelPlacement,
     rail: &Profile,
     rp: &RailPlacement,
-    window: Option<(&[bool], f64, f64)>,
+    window: Option<Window>,
 ) -> Option<Result<Regions, GeometryError>> {
     let (a, b) = wheel.domain();
     let n = (((b - a) / COARSE_STEP).ceil() as usize).max(2);
@@ -174,10 +315,21 @@ fn scan(
             let coarse_s: Vec<f64> = (0..=n).map(|i| s_of(i * FINE_DIVISIONS)).collect();
             gap_slices(wheel, wp, rail, rp, &coarse_s)
         }
-        Some((mask, edge_gap, _)) => {
-            if mask.len() != n + 1 {
-                return None;
+        Some(w) if w.mask.len() != n + 1 => return None,
+        Some(w) if w.lower.is_some() => {
+            let lower = w.lower.unwrap_or(&[]);
+            let coarse = bounded_coarse(wheel, wp, rail, rp, &|i| s_of(i * FINE_DIVISIONS), &w, lower)?;
+            let (mask, edge_gap) = (w.mask, w.edge_gap);
+            for i in (0..=n).filter(|&i| mask[i]) {
+                let edge = (i > 0 && !mask[i - 1]) || (i < n && !mask[i + 1]);
+                if edge && !coarse[i].is_some_and(|s: GapSlice| s.gap >= edge_gap) {
+                    return None;
+                }
             }
+            coarse
+        }
+        Some(w) => {
+            let (mask, edge_gap) = (w.mask, w.edge_gap);
             let idx: Vec<usize> = (0..=n).filter(|&i| mask[i]).collect();
             let s: Vec<f64> = idx.iter().map(|&i| s_of(i * FINE_DIVISIONS)).collect();
             let mut coarse = vec![None; n + 1];
@@ -208,9 +360,9 @@ fn scan(
     }
     let refine_gap = match window {
         None => REFINE_GAP,
-        Some((_, edge_gap, share)) => {
-            let t = REFINE_FLOOR.max(share * (-smallest + 10e-6) + 5e-6);
-            if t > edge_gap {
+        Some(w) => {
+            let t = window_threshold(smallest, w.share);
+            if t > w.edge_gap {
                 return None;
             }
             t

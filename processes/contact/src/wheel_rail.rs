@@ -103,7 +103,7 @@ use railcosim_shared::{
 
 use crate::bem::{BemContact, BemSettings};
 use crate::error::{ContactError, PatchError};
-use crate::fastsim::{FastsimSolution, fastsim};
+use crate::fastsim::{fastsim, fastsim_totals};
 use crate::geometry::{GeometryError, RailPlacement, Side, WheelPlacement, WheelsetGeometry};
 use crate::geometry_table::TableGeometry;
 use crate::grid::{ContactFrame, GapField, Grid};
@@ -301,9 +301,13 @@ enum Solved {
         field: GapField,
         sol: crate::bem::PatchSolution,
     },
+    /// FASTSIM: its ellipse and creepages; the cell arrays are marched again only when a
+    /// distribution is recorded ([`crate::fastsim::fastsim`], the same march as the totals).
     Fastsim {
         frame: ContactFrame,
-        sol: FastsimSolution,
+        hertz: Hertz,
+        creep: Creepage,
+        speed: f64,
     },
 }
 
@@ -688,8 +692,9 @@ impl WheelRailContact {
         // The parabola δ − B y² with the region's integrated interpenetration W = ∫ e ds:
         // W = (4/3) δ^{3/2} / √B, so B = 16 δ³ / (9 W²).
         let b_curv = 16.0 * delta.powi(3) / (9.0 * region.weight * region.weight);
+        let h0 = self.gap_along(&frame, ctx, 0.0);
         let hertz_for = |sx: f64| -> Option<Hertz> {
-            let a_curv = self.longitudinal_curvature(&frame, ctx, sx)?;
+            let a_curv = self.longitudinal_curvature(&frame, ctx, sx, h0?)?;
             let floor = (a_curv.abs() + b_curv) / MAX_CURVATURE_RATIO;
             Hertz::from_approach(a_curv.max(floor), b_curv.max(floor), delta, g, nu).ok()
         };
@@ -704,8 +709,9 @@ impl WheelRailContact {
         }
         let creep = self.settings.creep_override.apply(ctx.creepage(&frame, frame.origin));
         let (nx, ny) = self.settings.fastsim_cells;
-        let sol = fastsim(&h, g, nu, creep, ctx.speed, mu, nx, ny).map_err(|e| GeometryError::Layout(e.to_string()))?;
-        let max_power = sol.power_density.iter().cloned().fold(0.0, f64::max);
+        let sol = fastsim_totals(&h, g, nu, creep, ctx.speed, mu, nx, ny)
+            .map_err(|e| GeometryError::Layout(e.to_string()))?;
+        let max_power = sol.max_power_density;
         let scalars = Scalars {
             fn_: h.force,
             fx: sol.fx,
@@ -718,24 +724,34 @@ impl WheelRailContact {
             half: (h.a, h.b),
             power: sol.power,
             max_power,
-            n_contact: sol.state.iter().filter(|s| **s != ElementState::Exterior).count() as u32,
+            n_contact: sol.n_contact as u32,
             n_slip: sol.n_slip as u32,
             speed: ctx.speed,
         };
         let (contact_angle, rolling_radius) = self.region_angles(ctx, &frame.n, region);
         let out = self.patch_out(&frame, frame.origin, scalars, contact_angle, rolling_radius);
-        Ok(Some((out, Solved::Fastsim { frame, sol })))
+        let solved = Solved::Fastsim {
+            frame,
+            hertz: h,
+            creep,
+            speed: ctx.speed,
+        };
+        Ok(Some((out, solved)))
+    }
+
+    /// The undeformed normal gap at x along the frame's x axis from its origin, m.
+    fn gap_along(&self, f: &ContactFrame, ctx: &Kin, x: f64) -> Option<f64> {
+        let (wheel, rail) = self.ellipse_profiles();
+        let q = f.origin + f.x * x;
+        crate::interpenetration::gap_at(wheel, &ctx.wp, rail, &ctx.rp, &q, &f.n)
     }
 
     /// Curvature A (1/m) of the undeformed normal gap along the frame's x about its origin, from
-    /// central differences ±sx of the exact surfaces.
-    fn longitudinal_curvature(&self, f: &ContactFrame, ctx: &Kin, sx: f64) -> Option<f64> {
-        let (wheel, rail) = self.ellipse_profiles();
-        let h = |x: f64| {
-            let q = f.origin + f.x * x;
-            crate::interpenetration::gap_at(wheel, &ctx.wp, rail, &ctx.rp, &q, &f.n)
-        };
-        let a = (h(sx)? + h(-sx)? - 2.0 * h(0.0)?) / (2.0 * sx * sx);
+    /// central differences ±sx of the exact surfaces (`h0` the gap at the origin, the same for
+    /// every stencil).
+    fn longitudinal_curvature(&self, f: &ContactFrame, ctx: &Kin, sx: f64, h0: f64) -> Option<f64> {
+        let h = |x: f64| self.gap_along(f, ctx, x);
+        let a = (h(sx)? + h(-sx)? - 2.0 * h0) / (2.0 * sx * sx);
         a.is_finite().then_some(a)
     }
 
@@ -1093,7 +1109,18 @@ impl ContactModel for WheelRailContact {
                 }
                 true
             }
-            Solved::Fastsim { frame, sol } => {
+            Solved::Fastsim {
+                frame,
+                hertz,
+                creep,
+                speed,
+            } => {
+                let (g, nu, mu) = (self.settings.shear_modulus, self.settings.poisson, self.settings.mu);
+                let (nx, ny) = self.settings.fastsim_cells;
+                let Ok(sol) = fastsim(hertz, g, nu, *creep, *speed, mu, nx, ny) else {
+                    return false;
+                };
+                let sol = &sol;
                 out.pressure_model = railcosim_shared::PRESSURE_PARABOLIC;
                 // FASTSIM cells lie on strips of varying length: sample them on a uniform grid
                 // over the ellipse's bounding box (nearest cell of the strip).

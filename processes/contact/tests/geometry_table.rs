@@ -176,3 +176,70 @@ fn the_cache_returns_the_table_it_stored_and_rebuilds_a_damaged_or_foreign_one()
     assert_ne!(t.sides, built.sides);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_tabulated_gap_bounds_hold_along_a_hunting_cycle_and_at_larger_yaw() {
+    // Every window slice's lower bound (geometry_table::lookup) lies below its exact rigid gap:
+    // the bounded scan leaves out only slices that the bounds prove clear of the refinement
+    // threshold, so it gives the regions of the full window scan. Poses: the hunting cycle, and
+    // the same at 2.5 × the yaw (±10 mrad) and with 5 mrad of extra camber of the rim section.
+    use railcosim_contact::geometry::{Side, gap_slices};
+    use railcosim_contact::geometry_table::{TableGeometry, relative_pose};
+    let geo = WheelsetGeometry::standard().expect("standard layout");
+    let dir = temp_dir("bounds");
+    let table = TableGeometry::new(&geo, &dir);
+    let c = contact(GeometryMode::Online);
+    let rail = RailState {
+        cant: 0.025,
+        ..Default::default()
+    };
+    let mut poses = cycle(240);
+    for w in cycle(240) {
+        let mut a = w;
+        a.angles[0] *= 2.5;
+        poses.push(a);
+        let mut b = w;
+        b.angles[1] += 5e-3;
+        poses.push(b);
+    }
+    let (mut checked, mut skipped, mut worst) = (0usize, 0usize, f64::INFINITY);
+    for w in &poses {
+        for side in [Side::Left, Side::Right] {
+            let mut wp = c.wheel_placement(side, w);
+            wp.centre.x = 0.0;
+            let rp = c.rail_placement(side, &rail, 0.0);
+            let st = &table.table.sides[if side == Side::Left { 0 } else { 1 }];
+            let pose = relative_pose(&wp, &rp);
+            let Some(mask) = st.window(&pose, table.table.slices) else {
+                continue;
+            };
+            let Some(lower) = st.lower_bounds(&pose, &table.samples, &mask, wp.nominal_radius) else {
+                continue;
+            };
+            let exact = gap_slices(&table.wheel, &wp, &table.rail, &rp, &table.samples);
+            for k in (0..mask.len()).filter(|&k| mask[k] && lower[k].is_finite()) {
+                let Some(e) = exact[k] else { continue };
+                checked += 1;
+                // Slack of the bound; negative would be a bound that does not hold.
+                worst = worst.min(e.gap - lower[k]);
+                if lower[k] > 60e-6 + e.gap.min(0.0) {
+                    skipped += 1;
+                }
+                assert!(
+                    e.gap >= lower[k],
+                    "slice {k} at y {:.2} mm, yaw {:.2} mrad: gap {:.3e} m below its bound {:.3e} m",
+                    w.origin[1] * 1e3,
+                    w.angles[0] * 1e3,
+                    e.gap,
+                    lower[k]
+                );
+            }
+        }
+    }
+    eprintln!(
+        "{checked} bounded slices, smallest slack {:.2e} m, {skipped} clear by 60 µm",
+        worst
+    );
+    assert!(checked > 10_000, "{checked} slices checked");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -15,7 +15,7 @@ use crate::geometry::WheelsetGeometry;
 use crate::profile::Profile;
 
 /// Bump when the table's content or layout changes.
-const FORMAT: u64 = 2;
+const FORMAT: u64 = 5;
 
 fn fnv(h: &mut u64, bytes: &[u8]) {
     for b in bytes {
@@ -50,6 +50,7 @@ pub fn key(geo: &WheelsetGeometry) -> u64 {
         ROLL_RANGE,
         WINDOW_HEIGHT,
         crate::regions::COARSE_STEP,
+        super::build::SPAN_MARGIN as f64,
         geo.track.gauge,
         geo.track.gauge_depth,
         geo.track.cant,

@@ -14,10 +14,14 @@
 //! both:
 //!
 //! 1. **Windows in the relative pose** ([`build`]): for the wheel section relative to its rail
-//!    at zero yaw — the lateral shift u_t of the taping-line point along the rail's e_u and the
-//!    roll φ of the axle in the rail's (e_u, e_v) plane — the runs of scan slices whose rigid gap
+//!    at zero yaw — the lateral shift u_t of the taping-line point of the wheel profile (the
+//!    surface point at the nominal radius under the axle) along the rail's e_u and the roll φ
+//!    of the axle in the rail's (e_u, e_v) plane — the runs of scan slices whose rigid gap
 //!    lies within [`WINDOW_HEIGHT`] of the smallest (all contact points, tread and flange, and
-//!    the slices between them when they are close), on a grid of [`U_STEP`] × [`ROLL_STEP`].
+//!    the slices between them when they are close), on a grid of [`U_STEP`] × [`ROLL_STEP`]
+//!    centred on the centred wheelset at its touching height. (The surface point, not the axle
+//!    point: a roll step moves the surface under the axle by r0 dφ ≈ 0.9 mm across the rail,
+//!    but the slices' offsets from the surface point only by their lever, a tenth of that.)
 //!    The vertical position needs no table dimension: it shifts every slice's vertical gap by
 //!    the same amount (exact, yaw included: the minimisation over the angle does not depend on
 //!    it). Yaw is not a dimension either: it lowers a slice's gap by about r tan²γ ψ² / 2
@@ -25,13 +29,25 @@
 //!    the window are evaluated at the actual pose, yaw included. The tabulated pose is that of
 //!    the rim section relative to the rail (from the `WheelPlacement`, whatever placed it:
 //!    frame A of a rigid wheelset or the deformed rim section of a flexible one).
-//! 2. **Profiles on a uniform grid** ([`crate::profile::Profile::tabulated`], [`PROFILE_STEP`]):
+//! 2. **Tabulated gaps and their bounds** ([`build::NodeGaps`], [`lookup`]): per node, over
+//!    the span of its window runs (± [`build::SPAN_MARGIN`] slices), every slice's rigid gap
+//!    (taping-line point at v = 0) and the rail slope under it, f32. At run time a slice's gap
+//!    is predicted by bilinear interpolation plus the actual height v of the taping-line point,
+//!    less a bound of the interpolation error (from the spread of the rail slope at the four
+//!    nodes) and of the yaw's effect (the lowest point of a yawed slice lies lower by about
+//!    r z'² ψ² / 2): a lower bound of its exact gap ([`lookup`] derives it;
+//!    `tests/geometry_table.rs` checks it on 1440 poses). The scan ([`crate::regions::regions_bounded`])
+//!    evaluates exactly only the slices whose bound does not clear the refinement threshold
+//!    (and the other ends of the refined cells, and the window edges whose bound does not clear
+//!    [`EDGE_GAP`]); the others lie above the threshold, where the window scan uses them only
+//!    to leave their cells unrefined, so the regions are the same.
+//! 3. **Profiles on a uniform grid** ([`crate::profile::Profile::tabulated`], [`PROFILE_STEP`]):
 //!    O(1) cubic Hermite evaluation of the exact value and slope, exact evaluation kept where
 //!    the interpolation error exceeds [`PROFILE_TOLERANCE`].
 //!
 //! At run time ([`lookup`]) the union of the windows of the four table nodes around the pose
-//! (widened by one slice) is scanned exactly as the on-line geometry scans the whole profile
-//! (same slices, same refinement, same regions); a window whose edge slice comes within
+//! (widened by one slice) is scanned as the on-line geometry scans the whole profile (same
+//! slices, same refinement, same regions; the slices the bounds prove clear are not evaluated); a window whose edge slice comes within
 //! [`crate::geometry_table::EDGE_GAP`] of the rail, a pose outside the table (|u_t| or |φ|
 //! beyond the grid, |ψ| > [`MAX_YAW`]) or a missing slice falls back to the on-line scan. So the
 //! regions are those of the on-line geometry on the tabulated profiles; the remaining
