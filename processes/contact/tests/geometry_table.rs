@@ -100,8 +100,9 @@ fn fastsim_forces_from_the_tables_match_the_online_geometry_along_a_hunting_cycl
     assert!(y_range.0 < -9e-3 && y_range.1 > 9e-3, "cycle covers {y_range:?} m");
     assert!(worst_n < 0.01, "normal force differs by {worst_n} of Fn");
     assert!(worst_t < 0.01, "creep force differs by {worst_t} of Ft");
-    // The windows serve most of the cycle (measured: 386 of 480; the whole-profile scan takes
-    // the poses deep on the flange, beyond y = ±8 mm, where a window edge comes near the rail).
+    // The windows serve most of the cycle (measured: 480 of 480 since the grid is centred on
+    // the touching wheelset, issue 11a; 386 before, when the flange poses beyond u = +8.5 mm
+    // lay outside the grid and fell back to the whole-profile scan).
     assert!(
         served as f64 > 0.75 * (served + scanned) as f64,
         "{served} of {}",
