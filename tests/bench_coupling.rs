@@ -20,6 +20,7 @@ fn coupling_bench_reports_every_transport() {
             "--sweep-steps",
             "50",
             "--json",
+            "--ops",
             "--plot",
         ])
         .arg(&plots)
@@ -43,6 +44,20 @@ fn coupling_bench_reports_every_transport() {
     assert!(wakes("iceoryx2") <= 1.25 * 4.0, "{}", v["iceoryx2"]);
     assert!(wakes("iceoryx2-events") > 0.0 && wakes("uds") > 0.0, "{v}");
     assert_eq!(v["iceoryx2"]["transport"], "iceoryx2");
+    // Every process spends CPU time in its steps (getrusage of every process, summed): more
+    // than nothing, and no more than both cores for the longest step (plus the clock's tick).
+    for t in ["iceoryx2", "uds", "tcp", "floor"] {
+        let cpu = v[t]["cpu_us_per_step"].as_f64().unwrap_or(f64::NAN);
+        let max_us = v[t]["max_ns"].as_f64().unwrap() * 1e-3;
+        assert!(cpu > 0.0 && cpu <= 2.0 * max_us + 100.0, "{t}: {}", v[t]);
+    }
+    // `--ops`: every operation timed, each a positive time below a millisecond per call.
+    let ops = v["iceoryx2_ops"].as_array().expect("iceoryx2_ops");
+    assert_eq!(ops.len(), 6, "{ops:?}");
+    for o in ops {
+        let ns = o["median_ns"].as_f64().unwrap_or(f64::NAN);
+        assert!(ns > 0.0 && ns < 1e6, "{o}");
+    }
     assert_eq!(v["floor"]["samples"].as_u64(), Some(300));
     let ratio = v["ratio_to_floor"]["iceoryx2"].as_f64().expect("ratio to the floor");
     let expected = v["iceoryx2"]["p50_ns"].as_f64().unwrap() / v["floor"]["p50_ns"].as_f64().unwrap();

@@ -371,6 +371,8 @@ impl LauncherPorts {
             let _ = b.notify();
         }
         if let Some((b, _)) = &self.board {
+            // After the send: a participant that sees the count move finds the message.
+            b.control_sent();
             b.ring(Word::States);
             b.ring(Word::Results);
         }

@@ -26,9 +26,9 @@ use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 use iceoryx2_cal::shm_allocator::bump_allocator::BumpAllocator;
 use iceoryx2_cal::shm_allocator::pool_allocator::PoolAllocator;
 use iceoryx2_cal::*;
-use railcosim_shared::latency::{LatencyRecorder, NET_RESCUES, WAKE_UPS};
+use railcosim_shared::latency::{LatencyRecorder, NET_RESCUES};
 use railcosim_shared::participant::WAKE_SAFETY_NET;
-use railcosim_shared::participant::board::{Board, voluntary_switches};
+use railcosim_shared::participant::board::{Board, Usage};
 use railcosim_shared::{Role, monotonic_ns};
 
 use super::shm::meet;
@@ -176,7 +176,7 @@ pub(super) fn run_body<S: iceoryx2::service::Service>(args: &PeerArgs) -> anyhow
         rec.hop(h);
     }
     let mut rescues = 0;
-    let switches = voluntary_switches();
+    let usage = Usage::start();
     for n in 0..args.steps {
         let t_sent = monotonic_ns();
         if board.states_published(slot, n) {
@@ -188,7 +188,7 @@ pub(super) fn run_body<S: iceoryx2::service::Service>(args: &PeerArgs) -> anyhow
             rec.record(h, monotonic_ns().saturating_sub(t_sent));
         }
     }
-    rec.count(WAKE_UPS, voluntary_switches().saturating_sub(switches));
+    usage.record(&mut rec);
     rec.count(NET_RESCUES, rescues);
     rec.write(&args.out)?;
     Ok(())
@@ -207,7 +207,7 @@ pub(super) fn run_contact<S: iceoryx2::service::Service>(args: &PeerArgs, i: u8)
     meet(&board, k)?;
     let mut rec = LatencyRecorder::new(&role.to_string());
     let mut rescues = 0;
-    let switches = voluntary_switches();
+    let usage = Usage::start();
     for n in 0..args.steps {
         bells.wait(&mut rescues, || {
             board.states_step(0) == n + 1 && board.states_step(1) == n + 1
@@ -216,7 +216,7 @@ pub(super) fn run_contact<S: iceoryx2::service::Service>(args: &PeerArgs, i: u8)
             bells.ring()?;
         }
     }
-    rec.count(WAKE_UPS, voluntary_switches().saturating_sub(switches));
+    usage.record(&mut rec);
     rec.count(NET_RESCUES, rescues);
     rec.write(&args.out)?;
     Ok(())

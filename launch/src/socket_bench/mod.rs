@@ -49,6 +49,7 @@ use railcosim_shared::{MAX_WHEELS, Role};
 mod connection;
 mod event_floor;
 mod launcher;
+mod ops;
 mod peers;
 mod shm;
 mod wire;
@@ -57,6 +58,8 @@ use connection::*;
 use launcher::*;
 use peers::*;
 use wire::*;
+
+pub use ops::{BATCH as OPS_BATCH, OpCost, iceoryx2_ops};
 /// Name of the hidden subcommand that runs one peer.
 pub const PEER_SUBCOMMAND: &str = "__socket-peer";
 
@@ -166,17 +169,19 @@ pub fn run_socket_bench(
     steps: u64,
     contacts: usize,
 ) -> anyhow::Result<SocketBenchReport> {
-    run_peer_bench(exe, transport, steps, contacts, 0)
+    run_peer_bench(exe, transport, steps, contacts, 0, false)
 }
 
 /// As [`run_socket_bench`] for any [`Transport`], with every message `payload` bytes long
-/// (0: the protocol's own messages; the floor carries none).
+/// (0: the protocol's own messages; the floor carries none); `pin`: every peer pins itself
+/// to its role's CPU (`railcosim_shared::participant::affinity`).
 pub fn run_peer_bench(
     exe: &Path,
     transport: Transport,
     steps: u64,
     contacts: usize,
     payload: usize,
+    pin: bool,
 ) -> anyhow::Result<SocketBenchReport> {
     run_bench_payload(
         transport,
@@ -187,6 +192,9 @@ pub fn run_peer_bench(
         &|_role, args| {
             let mut command = Command::new(exe);
             command.arg(PEER_SUBCOMMAND).args(args);
+            if pin {
+                command.env(railcosim_shared::participant::affinity::PIN_ENV, "1");
+            }
             command
         },
     )
@@ -223,6 +231,7 @@ pub struct PeerArgs {
 pub fn peer_main(args: &PeerArgs) -> anyhow::Result<()> {
     crate::supervise::die_with_parent();
     let what = format!("socket peer {} ({})", args.role, args.transport);
+    railcosim_shared::participant::affinity::pin_from_env(args.role).with_context(|| what.clone())?;
     check_size(args.steps, args.contacts).with_context(|| what.clone())?;
     if args.payload != 0 && args.payload < size_of::<railcosim_shared::Header>() {
         bail!(

@@ -6,8 +6,8 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context as _, bail};
-use railcosim_shared::latency::{LatencyRecorder, WAKE_UPS};
-use railcosim_shared::participant::board::voluntary_switches;
+use railcosim_shared::latency::LatencyRecorder;
+use railcosim_shared::participant::board::Usage;
 use railcosim_shared::{ContactResult, RailStates, Role, WheelStates, monotonic_ns};
 
 use super::*;
@@ -75,7 +75,7 @@ pub(super) fn run_server(args: &PeerArgs) -> anyhow::Result<()> {
         count: k as u32,
         ..Default::default()
     };
-    let switches = voluntary_switches();
+    let usage = Usage::start();
     // --payload: every message is a frame of that many bytes (a header, then padding).
     let mut frame = vec![0u8; args.payload];
     let mut incoming = vec![0u8; args.payload];
@@ -134,7 +134,7 @@ pub(super) fn run_server(args: &PeerArgs) -> anyhow::Result<()> {
             rec.record(h, monotonic_ns().saturating_sub(t_sent));
         }
     }
-    rec.count(WAKE_UPS, voluntary_switches().saturating_sub(switches));
+    usage.record(&mut rec);
     rec.write(&args.out)?;
     Ok(())
 }
@@ -181,7 +181,7 @@ pub(super) fn run_contact(args: &PeerArgs, i: u8) -> anyhow::Result<()> {
     let w = i as usize;
     let mut frame = vec![0u8; args.payload];
     let mut incoming = vec![0u8; args.payload];
-    let switches = voluntary_switches();
+    let usage = Usage::start();
     for n in 0..args.steps {
         let mut waiting = [true, true];
         while waiting.iter().any(|&x| x) {
@@ -226,7 +226,7 @@ pub(super) fn run_contact(args: &PeerArgs, i: u8) -> anyhow::Result<()> {
                 .with_context(|| format!("sending the result of step {n} to the {peer}"))?;
         }
     }
-    rec.count(WAKE_UPS, voluntary_switches().saturating_sub(switches));
+    usage.record(&mut rec);
     rec.write(&args.out)?;
     Ok(())
 }

@@ -27,8 +27,8 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, bail};
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
-use railcosim_shared::latency::{LatencyRecorder, NET_RESCUES, WAKE_UPS};
-use railcosim_shared::participant::board::{Board, Waited, Word, voluntary_switches};
+use railcosim_shared::latency::{LatencyRecorder, NET_RESCUES};
+use railcosim_shared::participant::board::{Board, Usage, Waited, Word};
 use railcosim_shared::participant::{Ipc, WAKE_SAFETY_NET, create_node};
 use railcosim_shared::{Role, monotonic_ns};
 
@@ -220,7 +220,7 @@ pub(super) fn run_body(args: &PeerArgs) -> anyhow::Result<()> {
     let step_hop = (slot == 0).then(|| rec.hop(STEP_EXCHANGE));
     let mut got = vec![false; k];
     let mut rescues = 0;
-    let switches = voluntary_switches();
+    let usage = Usage::start();
     for n in 0..args.steps {
         let t_sent = monotonic_ns();
         if let Some(p) = &ports {
@@ -250,7 +250,7 @@ pub(super) fn run_body(args: &PeerArgs) -> anyhow::Result<()> {
             rec.record(h, monotonic_ns().saturating_sub(t_sent));
         }
     }
-    rec.count(WAKE_UPS, voluntary_switches().saturating_sub(switches));
+    usage.record(&mut rec);
     rec.count(NET_RESCUES, rescues);
     rec.write(&args.out)?;
     Ok(())
@@ -273,7 +273,7 @@ pub(super) fn run_contact(args: &PeerArgs, i: u8) -> anyhow::Result<()> {
     let mut rec = LatencyRecorder::new(&role.to_string());
     let hops = [rec.hop(VEHICLE_TO_CONTACT), rec.hop(TRACK_TO_CONTACT)];
     let mut rescues = 0;
-    let switches = voluntary_switches();
+    let usage = Usage::start();
     for n in 0..args.steps {
         let mut got = [false; 2];
         wait(&board, Word::States, &mut rescues, || {
@@ -298,7 +298,7 @@ pub(super) fn run_contact(args: &PeerArgs, i: u8) -> anyhow::Result<()> {
             board.ring(Word::Results);
         }
     }
-    rec.count(WAKE_UPS, voluntary_switches().saturating_sub(switches));
+    usage.record(&mut rec);
     rec.count(NET_RESCUES, rescues);
     rec.write(&args.out)?;
     Ok(())

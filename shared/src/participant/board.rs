@@ -25,6 +25,13 @@
 //! `FUTEX_WAIT(word, seen)`, which returns at once if the word moved since: a ring between the
 //! look and the sleep is never lost (the kernel compares the word under its hash-bucket lock).
 //! The launcher rings both words after every control message.
+//!
+//! # Control messages
+//! The launcher adds one to `control` after every control message it sends (Settle, Start,
+//! Stop), before it rings. A participant reads its iceoryx2 control subscriber only when the
+//! word has moved since its last read ([`Board::control_seq`]): an atomic load per step
+//! instead of two `receive` calls. The message is delivered before the word moves, so a
+//! participant that sees the new value finds the message.
 
 use std::ffi::CString;
 use std::ptr::NonNull;
@@ -33,9 +40,14 @@ use std::time::Duration;
 
 use crate::error::SdkError;
 
-/// Identifies a board mapping ("railcosim board v1").
+/// Identifies a board mapping ("railbod1").
 const BOARD_MAGIC: u64 = 0x7261_696c_626f_6431;
-const BOARD_VERSION: u32 = 1;
+/// Version 2: the `control` word.
+const BOARD_VERSION: u32 = 2;
+
+/// Count name of the CPU time (user + system, ns) a process spent during the steps, summed
+/// over the processes like `latency::WAKE_UPS`.
+pub const CPU_NS: &str = "cpu ns";
 
 /// One cache line per word, so that the two groups of sleepers do not share a line.
 #[repr(C, align(64))]
@@ -58,6 +70,8 @@ struct Layout {
     results_count: Line<AtomicU64>,
     /// Processes that have mapped the board and are ready (used by `bench coupling`'s peers).
     arrived: Line<AtomicU32>,
+    /// Control messages the launcher has sent (module docs, "Control messages").
+    control: Line<AtomicU32>,
     /// The step of every contact's last result, + 1 (0: none yet): the launcher's view of
     /// progress, so that it needs no subscriber on the step messages.
     last_result_step: [AtomicU64; crate::protocol::MAX_WHEELS],
@@ -276,6 +290,17 @@ impl Board {
         self.layout().arrived.0.load(Ordering::SeqCst)
     }
 
+    /// The launcher has sent a control message (call after the send, before ringing).
+    pub fn control_sent(&self) {
+        self.layout().control.0.fetch_add(1, Ordering::SeqCst);
+    }
+
+    /// Control messages sent so far: a participant reads its control subscriber only when
+    /// this moved since its last read.
+    pub fn control_seq(&self) -> u32 {
+        self.layout().control.0.load(Ordering::SeqCst)
+    }
+
     fn word(&self, w: Word) -> (&AtomicU32, &AtomicU32) {
         let l = self.layout();
         match w {
@@ -359,13 +384,47 @@ pub fn futex_wait(word: &AtomicU32, seen: u32, timeout: Duration) -> Waited {
 /// Voluntary context switches of the calling thread so far (the kernel's count of the times
 /// it went to sleep): the wake-ups of a participant, measured by the OS.
 pub fn voluntary_switches() -> u64 {
+    thread_usage().0
+}
+
+/// CPU time (user + system) of the calling thread so far, ns.
+pub fn cpu_time_ns() -> u64 {
+    thread_usage().1
+}
+
+/// The calling thread's voluntary context switches and CPU time (ns); zeros if the kernel
+/// refuses `getrusage`.
+fn thread_usage() -> (u64, u64) {
     // SAFETY: an all-zero rusage is a valid value of this plain C struct.
     let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
     // SAFETY: ru is a valid out-parameter.
     if unsafe { libc::getrusage(libc::RUSAGE_THREAD, &mut ru) } != 0 {
-        return 0;
+        return (0, 0);
     }
-    ru.ru_nvcsw as u64
+    let ns = |t: libc::timeval| t.tv_sec as u64 * 1_000_000_000 + t.tv_usec as u64 * 1000;
+    (ru.ru_nvcsw as u64, ns(ru.ru_utime) + ns(ru.ru_stime))
+}
+
+/// Counts of one process during the steps: wake-ups (voluntary context switches) and CPU
+/// time, from [`Usage::start`] to [`Usage::record`].
+#[derive(Debug, Clone, Copy)]
+pub struct Usage {
+    switches: u64,
+    cpu_ns: u64,
+}
+
+impl Usage {
+    pub fn start() -> Self {
+        let (switches, cpu_ns) = thread_usage();
+        Self { switches, cpu_ns }
+    }
+
+    /// Records `latency::WAKE_UPS` and [`CPU_NS`] since [`Usage::start`] into `rec`.
+    pub fn record(&self, rec: &mut crate::latency::LatencyRecorder) {
+        let (switches, cpu_ns) = thread_usage();
+        rec.count(crate::latency::WAKE_UPS, switches.saturating_sub(self.switches));
+        rec.count(CPU_NS, cpu_ns.saturating_sub(self.cpu_ns));
+    }
 }
 
 #[cfg(test)]

@@ -87,11 +87,13 @@ pub(crate) fn run_contact_steps<M: ContactModel + ?Sized>(ctx: Context, model: &
     let stepped = (|| -> Result<(), SdkError> {
         for n in 0..steps {
             let r = c.take_both(n, false);
-            let Some((w, r)) = report(c.link, n, r)? else {
+            let Some((wheel, rail)) = report(c.link, n, r)? else {
                 unreachable!("take_both returns the states when it is not waiting for Start")
             };
             let t0 = monotonic_ns();
-            let r = c.solve(model, n, &w, &r);
+            let r = c.solve(model, n, &wheel, &rail);
+            // The samples go back to their publishers before the result goes out.
+            drop((wheel, rail));
             let result = report(c.link, n, r)?;
             c.link.latency.record(compute_hop, monotonic_ns() - t0);
             let r = c.publish(result, n);
@@ -130,12 +132,18 @@ struct ContactPorts<'a> {
 
 impl ContactPorts<'_> {
     /// Waits for the wheel and the rail states of `step`; `None` if `until_start` and the
-    /// launcher's Start came first (the end of the settle phase).
-    fn take_both(&mut self, step: u64, until_start: bool) -> Result<Option<(WheelStates, RailStates)>, SdkError> {
+    /// launcher's Start came first (the end of the settle phase). The two messages stay in
+    /// shared memory: [`ContactPorts::solve`] reads this contact's wheel and rail in place.
+    #[allow(clippy::type_complexity)]
+    fn take_both(
+        &mut self,
+        step: u64,
+        until_start: bool,
+    ) -> Result<Option<(StepSample<WheelStates>, StepSample<RailStates>)>, SdkError> {
         let run_id = self.link.ctx.run_id;
         let (wheels, rails) = (self.wheels, self.rails);
-        let mut wheel: Option<WheelStates> = None;
-        let mut rail: Option<RailStates> = None;
+        let mut wheel: Option<StepSample<WheelStates>> = None;
+        let mut rail: Option<StepSample<RailStates>> = None;
         self.link.wait_until(|l| {
             if until_start && (wheels.run_has_begun() || rails.run_has_begun()) {
                 // A message of the run came first: the Start that preceded it is in the

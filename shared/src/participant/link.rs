@@ -11,7 +11,7 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 
-use super::board::{Board, Waited, Word, voluntary_switches};
+use super::board::{Board, Usage, Waited, Word};
 use super::ports::*;
 use super::traits::ModelError;
 use super::wake::{Published, Transport};
@@ -118,15 +118,18 @@ pub struct Link {
     pub(crate) board: Option<Board>,
     /// The board word this role sleeps on.
     pub(crate) word: Word,
-    /// Voluntary context switches when the steps began, and waits the safety net ended that
+    /// Wake-ups and CPU time when the steps began, and waits the safety net ended that
     /// then found their data (`latency::NET_RESCUES`).
-    pub(crate) switches_at_start: u64,
+    pub(crate) usage_at_start: Usage,
     pub(crate) net_rescues: u64,
     pub latency: LatencyRecorder,
     /// Steps to run, from the launcher's Start.
     pub steps: u64,
     /// A Start or Settle received while waiting for something else (a settle exchange).
     pub(crate) pending: Option<Control>,
+    /// The board's control count at the last read of the control subscriber (None: never
+    /// read; always None without a board).
+    pub(crate) control_seen: Option<u32>,
 }
 
 /// The launcher's first command after Ready.
@@ -142,6 +145,7 @@ impl Link {
     /// Creates the node, the lifecycle ports and the wake-up event of this role, and says
     /// Hello to the launcher.
     pub fn open(ctx: Context) -> Result<Self, SdkError> {
+        super::affinity::pin_from_env(ctx.role)?;
         let names = RunNames::new(ctx.run_id);
         let node = create_node(&format!("railcosim-{}-{:016x}", ctx.role, ctx.run_id))?;
         let status = pubsub::<Status>(&node, &names.status())?
@@ -186,7 +190,8 @@ impl Link {
             bells: Vec::new(),
             board,
             word,
-            switches_at_start: 0,
+            usage_at_start: Usage::start(),
+            control_seen: None,
             net_rescues: 0,
             latency: LatencyRecorder::new(&role.to_string()),
             steps: 0,
@@ -277,13 +282,13 @@ impl Link {
     /// rescues, at the first step.
     pub(crate) fn begin_counting(&mut self) {
         self.net_rescues = 0;
-        self.switches_at_start = voluntary_switches();
+        self.usage_at_start = Usage::start();
     }
 
-    /// Records the counts since [`Link::begin_counting`] with the latency histograms.
+    /// Records the counts since [`Link::begin_counting`] with the latency histograms
+    /// (wake-ups, CPU time, rescues).
     pub(crate) fn end_counting(&mut self) {
-        let wakes = voluntary_switches().saturating_sub(self.switches_at_start);
-        self.latency.count(crate::latency::WAKE_UPS, wakes);
+        self.usage_at_start.record(&mut self.latency);
         self.latency.count(crate::latency::NET_RESCUES, self.net_rescues);
     }
 
@@ -339,6 +344,15 @@ impl Link {
     /// Reads the launcher's control messages: true for a Stop; a Start or Settle is kept for
     /// [`Link::next_command`]; a control message of another version is refused (reported).
     pub(crate) fn stop_requested(&mut self) -> Result<bool, SdkError> {
+        // With a board, the launcher counts its control messages there: the subscriber is
+        // read only when the count moved (board module docs, "Control messages").
+        if let Some(b) = &self.board {
+            let seq = b.control_seq();
+            if self.control_seen == Some(seq) {
+                return Ok(false);
+            }
+            self.control_seen = Some(seq);
+        }
         while let Some(sample) = self.control.receive().map_err(ipc("control receive"))? {
             let c = *sample;
             if c.magic != MAGIC || c.protocol_version != PROTOCOL_VERSION || c.layout_hash != layout_hash() {

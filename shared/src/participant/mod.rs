@@ -23,11 +23,12 @@
 //! by the launcher returns `Ok` (the run was ended by another process or by the user). A part
 //! stream that cannot write ends the run with [`SdkError::Output`] naming the file.
 //!
-//! Rooms: [`ports`] (services, nodes, step subscribers), [`link`] (context, handshake, waiting,
+//! Rooms: [`affinity`] (opt-in CPU pinning), [`ports`] (services, nodes, step subscribers), [`link`] (context, handshake, waiting,
 //! the end of a role), [`traits`] (the model traits), `body` (the step loop of vehicle and
 //! track), `contact` (the step loop of a contact), `settle` (the vehicle's settle phase over
 //! the protocol), [`in_process`] (the same phases in one process).
 
+pub mod affinity;
 pub mod binary_contract;
 pub mod board;
 pub mod in_process;

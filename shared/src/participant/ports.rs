@@ -129,14 +129,18 @@ pub(crate) fn ipc<E: std::error::Error + Send + Sync + 'static>(context: &str) -
     }
 }
 
+/// A received step message, read in place in shared memory (zero copy): a contact reads its
+/// own wheel and rail of the 8 there, not the whole message.
+pub(crate) type StepSample<T> = iceoryx2::sample::Sample<Ipc, T, ()>;
+
 /// A subscriber that expects exactly one message per step.
 pub(crate) struct StepSub<T: std::fmt::Debug + ZeroCopySend + 'static> {
     pub(crate) sub: Subscriber<Ipc, T, ()>,
     pub(crate) hop: usize,
     pub(crate) what: String,
     /// A message of the run that arrived while a settle exchange was awaited (the launcher's
-    /// Start is then already in the control queue): kept for the run's first step.
-    pub(crate) held: std::cell::Cell<Option<T>>,
+    /// Start is then already in the control queue): kept (borrowed) for the run's first step.
+    pub(crate) held: std::cell::Cell<Option<StepSample<T>>>,
 }
 
 impl<T: std::fmt::Debug + ZeroCopySend + Copy + 'static> StepSub<T> {
@@ -152,30 +156,32 @@ impl<T: std::fmt::Debug + ZeroCopySend + Copy + 'static> StepSub<T> {
     /// Whether a message of the run arrived during the settle phase (the run has begun).
     pub(crate) fn run_has_begun(&self) -> bool {
         let held = self.held.take();
+        let begun = held.is_some();
         self.held.set(held);
-        held.is_some()
+        begun
     }
 }
 
 /// Receives the message of `step` from a step subscriber, if there; records its latency
-/// (not for the exchanges of the settle phase). A message left over from the settle phase
-/// (its step is a settle step, see [`is_settle_step`]) is dropped when a step of the run is
-/// awaited: the track answers once more after the vehicle's last settle exchange. A message of
-/// the run that arrives while a settle exchange is awaited is held for the run
-/// ([`StepSub::run_has_begun`]).
+/// (not for the exchanges of the settle phase). The message stays in shared memory (the
+/// sample borrows it until dropped; the caller reads what it needs in place). A message left
+/// over from the settle phase (its step is a settle step, see [`is_settle_step`]) is dropped
+/// when a step of the run is awaited: the track answers once more after the vehicle's last
+/// settle exchange. A message of the run that arrives while a settle exchange is awaited is
+/// held for the run ([`StepSub::run_has_begun`]).
 pub(crate) fn take<T: std::fmt::Debug + ZeroCopySend + Copy + 'static>(
     s: &StepSub<T>,
     header: impl Fn(&T) -> &Header,
     run_id: u64,
     step: u64,
     latency: &mut LatencyRecorder,
-) -> Result<Option<T>, SdkError> {
+) -> Result<Option<StepSample<T>>, SdkError> {
     loop {
         let msg = match s.held.take() {
             Some(m) => m,
             None => match s.sub.receive().map_err(ipc("receive"))? {
                 None => return Ok(None),
-                Some(sample) => *sample,
+                Some(sample) => sample,
             },
         };
         {
@@ -265,7 +271,7 @@ fn collect_results(
         for (i, s) in subs.iter().enumerate() {
             if !got[i] {
                 if let Some(m) = take(s, |m: &ContactResult| &m.header, run_id, n, &mut l.latency)? {
-                    results[i] = m;
+                    results[i] = *m;
                     got[i] = true;
                 } else {
                     all = false;

@@ -14,6 +14,7 @@ use clap::Args;
 use railcosim_shared::ScenarioDoc;
 use railcosim_shared::latency::{NET_RESCUES, Quantiles, WAKE_UPS};
 use railcosim_shared::participant::Transport as Wake;
+use railcosim_shared::participant::board::CPU_NS;
 use serde::Serialize;
 
 use crate::scenarios::Checked;
@@ -61,6 +62,14 @@ pub struct CouplingArgs {
     /// Print the measured figures as JSON on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Pin every process of every transport to one CPU by its role (`RAILCOSIM_PIN=1`,
+    /// `railcosim_shared::participant::affinity`).
+    #[arg(long)]
+    pub pin: bool,
+    /// Also time the single iceoryx2 operations of a step in one thread (send_copy, receive
+    /// with a copy or in place, an empty receive, update_connections), ns per call.
+    #[arg(long)]
+    pub ops: bool,
 }
 
 /// Latencies of one transport.
@@ -76,6 +85,9 @@ pub struct TransportReport {
     /// Wake-ups of all processes per step (their voluntary context switches during the
     /// steps, as the kernel counts them, over the steps).
     pub wakes_per_step: Option<f64>,
+    /// CPU time of all processes per step, µs (user + system during the steps, as the kernel
+    /// counts it, over the steps). On 2 cores the step takes at least half of it.
+    pub cpu_us_per_step: Option<f64>,
     /// Waits that the 1 ms safety net ended and that then found their data (wake-ups due
     /// that did not come), over all processes and steps.
     pub safety_net_rescues: Option<u64>,
@@ -107,6 +119,7 @@ impl TransportReport {
             max_ns: step.max_ns,
             samples: step.samples,
             wakes_per_step: counts.get(WAKE_UPS).map(|&w| w as f64 / steps.max(1) as f64),
+            cpu_us_per_step: counts.get(CPU_NS).map(|&c| c as f64 * 1e-3 / steps.max(1) as f64),
             safety_net_rescues: counts.get(NET_RESCUES).copied(),
             transport: None,
             hops,
@@ -125,7 +138,13 @@ fn null_scenario(steps: u64, contacts: usize, transport: Wake) -> anyhow::Result
 }
 
 /// Runs the iceoryx2 process set with null models and returns its hop quantiles.
-pub fn iceoryx2_bench(steps: u64, contacts: usize, spin_us: u64, transport: Wake) -> anyhow::Result<TransportReport> {
+pub fn iceoryx2_bench(
+    steps: u64,
+    contacts: usize,
+    spin_us: u64,
+    transport: Wake,
+    pin: bool,
+) -> anyhow::Result<TransportReport> {
     anyhow::ensure!(
         (1..=railcosim_shared::MAX_WHEELS).contains(&contacts),
         "--contacts must be in 1..=8, got {contacts}"
@@ -137,7 +156,10 @@ pub fn iceoryx2_bench(steps: u64, contacts: usize, spin_us: u64, transport: Wake
         std::process::id(),
         rand::random::<u32>()
     ));
-    let env = vec![(railcosim_shared::role::env::SPIN_US.to_string(), spin_us.to_string())];
+    let mut env = vec![(railcosim_shared::role::env::SPIN_US.to_string(), spin_us.to_string())];
+    if pin {
+        env.push((railcosim_shared::participant::affinity::PIN_ENV.to_string(), "1".into()));
+    }
     let summary = crate::cmd::run::execute(&checked, &dir, &BTreeMap::new(), true, env);
     let _ = std::fs::remove_dir_all(&dir);
     let summary = summary?;
@@ -157,7 +179,8 @@ pub fn iceoryx2_bench(steps: u64, contacts: usize, spin_us: u64, transport: Wake
 fn print_table(name: &str, r: &TransportReport) {
     let wakes = r.wakes_per_step.map_or("-".into(), |w| format!("{w:.1}"));
     let net = r.safety_net_rescues.map_or("-".into(), |n| n.to_string());
-    eprintln!("{name}: {wakes} wake-ups per step, {net} waits rescued by the safety net");
+    let cpu = r.cpu_us_per_step.map_or("-".into(), |c| format!("{c:.1}"));
+    eprintln!("{name}: {wakes} wake-ups per step, {cpu} µs CPU per step, {net} waits rescued by the safety net");
     crate::cmd::run::print_latency_table(&r.hops);
 }
 
@@ -189,6 +212,9 @@ pub struct CouplingReport {
     pub ratio_to_floor: BTreeMap<String, f64>,
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub payload_sweep: Vec<SweepRow>,
+    /// `--ops`: the single iceoryx2 operations, ns per call.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub iceoryx2_ops: Vec<crate::socket_bench::OpCost>,
 }
 
 fn peer_report(
@@ -197,8 +223,9 @@ fn peer_report(
     steps: u64,
     contacts: usize,
     payload: usize,
+    pin: bool,
 ) -> anyhow::Result<TransportReport> {
-    let r = run_peer_bench(exe, t, steps, contacts, payload)?;
+    let r = run_peer_bench(exe, t, steps, contacts, payload, pin)?;
     TransportReport::from_hops(r.hops, &r.curves, &r.counts, steps)
 }
 
@@ -222,7 +249,16 @@ pub fn coupling(args: &CouplingArgs) -> anyhow::Result<()> {
         transports: BTreeMap::new(),
         ratio_to_floor: BTreeMap::new(),
         payload_sweep: Vec::new(),
+        iceoryx2_ops: Vec::new(),
     };
+    if args.ops {
+        eprintln!(
+            "iceoryx2 operations, {} batches of {} calls ...",
+            200,
+            crate::socket_bench::OPS_BATCH
+        );
+        report.iceoryx2_ops = crate::socket_bench::iceoryx2_ops(200)?;
+    }
     let t0 = std::time::Instant::now();
     for (k, &t) in transports.iter().enumerate() {
         eprintln!(
@@ -234,30 +270,33 @@ pub fn coupling(args: &CouplingArgs) -> anyhow::Result<()> {
         } else {
             t.name().to_string()
         };
-        report
-            .transports
-            .insert(name, iceoryx2_bench(args.steps, args.contacts, args.spin_us, t)?);
+        report.transports.insert(
+            name,
+            iceoryx2_bench(args.steps, args.contacts, args.spin_us, t, args.pin)?,
+        );
     }
     let exe = std::env::current_exe()?;
     if !args.iceoryx2_only {
         for t in [Transport::Uds, Transport::Tcp] {
             eprintln!("{t}: {} steps, {} contacts ...", args.steps, args.contacts);
-            report
-                .transports
-                .insert(t.name().into(), peer_report(&exe, t, args.steps, args.contacts, 0)?);
+            report.transports.insert(
+                t.name().into(),
+                peer_report(&exe, t, args.steps, args.contacts, 0, args.pin)?,
+            );
         }
     }
     if args.wake_mechanisms {
         for t in [Transport::FloorDatagram, Transport::FloorSemaphore] {
             eprintln!("{t}: {} steps, {} contacts ...", args.steps, args.contacts);
-            report
-                .transports
-                .insert(t.name().into(), peer_report(&exe, t, args.steps, args.contacts, 0)?);
+            report.transports.insert(
+                t.name().into(),
+                peer_report(&exe, t, args.steps, args.contacts, 0, args.pin)?,
+            );
         }
     }
     if args.floor {
         eprintln!("floor: {} steps, {} contacts ...", args.steps, args.contacts);
-        let floor = peer_report(&exe, Transport::Floor, args.steps, args.contacts, 0)?;
+        let floor = peer_report(&exe, Transport::Floor, args.steps, args.contacts, 0, args.pin)?;
         let f = floor.p50_ns.max(1) as f64;
         for (name, r) in &report.transports {
             report.ratio_to_floor.insert(name.clone(), r.p50_ns as f64 / f);
@@ -268,7 +307,7 @@ pub fn coupling(args: &CouplingArgs) -> anyhow::Result<()> {
         let bytes = kb * 1024;
         let point = |t: Transport| -> anyhow::Result<SweepPoint> {
             eprintln!("payload {kb} KiB, {t}: {} steps ...", args.sweep_steps);
-            let r = peer_report(&exe, t, args.sweep_steps, args.contacts, bytes)?;
+            let r = peer_report(&exe, t, args.sweep_steps, args.contacts, bytes, args.pin)?;
             Ok(SweepPoint {
                 p50_ns: r.p50_ns,
                 p99_ns: r.p99_ns,
@@ -321,13 +360,22 @@ fn print_summary(r: &CouplingReport) {
             .ratio_to_floor
             .get(name)
             .map_or(String::new(), |x| format!(", {x:.2}× the floor"));
-        eprintln!("  {name:<22} {:>8.1} µs{floor}", t.p50_ns as f64 * 1e-3);
+        let cpu = t
+            .cpu_us_per_step
+            .map_or(String::new(), |c| format!(", CPU {c:.1} µs per step"));
+        eprintln!("  {name:<22} {:>8.1} µs{floor}{cpu}", t.p50_ns as f64 * 1e-3);
     }
     if let Some(i) = p50("iceoryx2") {
         for other in ["uds", "tcp"] {
             if let Some(o) = p50(other) {
                 eprintln!("  {other} / iceoryx2 = {:.2}", o / i.max(1e-9));
             }
+        }
+    }
+    if !r.iceoryx2_ops.is_empty() {
+        eprintln!("iceoryx2 operations, one thread, median of the batch means:");
+        for o in &r.iceoryx2_ops {
+            eprintln!("  {:<52} {:>8.0} ns", o.op, o.median_ns);
         }
     }
     if !r.payload_sweep.is_empty() {
