@@ -75,8 +75,9 @@ pub fn pin_from_env(role: Role) -> Result<Option<usize>, SdkError> {
     let Some(&cpu) = cpus.get(cpu_index(role, cpus.len())) else {
         return Ok(None);
     };
-    // SAFETY: as in allowed_cpus; CPU_SET writes an index below CPU_SETSIZE.
+    // SAFETY: an all-zero cpu_set_t is an empty set.
     let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+    // SAFETY: cpu came from the allowed set, so it is below CPU_SETSIZE.
     unsafe { libc::CPU_SET(cpu, &mut set) };
     // SAFETY: pid 0 is the calling thread; set is a valid set of its size.
     if unsafe { libc::sched_setaffinity(0, size_of::<libc::cpu_set_t>(), &set) } != 0 {
