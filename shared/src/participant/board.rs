@@ -467,6 +467,25 @@ mod tests {
         assert_eq!(b.last_step(crate::Role::Contact(5)), None);
     }
 
+    /// The launcher's control count is seen by every mapping, and only a send moves it.
+    #[test]
+    fn a_control_message_moves_the_count_every_participant_sees() {
+        let n = name("control");
+        let launcher = Board::create(&n, 2).expect("board");
+        let participant = Board::open(&n, 2).expect("open");
+        launcher.unlink();
+        let before = participant.control_seq();
+        assert_eq!(participant.control_seq(), before);
+        launcher.control_sent();
+        assert_eq!(participant.control_seq(), before.wrapping_add(1));
+        launcher.ring(Word::States);
+        assert_eq!(
+            participant.control_seq(),
+            before.wrapping_add(1),
+            "a ring is no control message"
+        );
+    }
+
     #[test]
     fn opening_a_board_for_another_count_of_contacts_is_refused() {
         let n = name("count");
