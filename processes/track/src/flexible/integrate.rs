@@ -9,12 +9,28 @@
 //!   S z_{n+1} = f_{n+1} + M (4/h² z_n + 4/h ż_n + z̈_n) + C (2/h z_n + ż_n),  S = K + 2/h C + 4/h² M,
 //!   z̈_{n+1} = 4/h² (z_{n+1} − z_n) − 4/h ż_n − z̈_n,  ż_{n+1} = ż_n + h/2 (z̈_n + z̈_{n+1}),
 //!
-//! S⁻¹ formed once per block (dense, ≤ 32 × 32 for 128 sleepers to 3 kHz), so a step is two
-//! small matrix–vector products per block. The track is real, so block n_S − b is the complex conjugate
+//! S⁻¹ formed once per block (dense, ≤ 32 × 32 for 128 sleepers to 3 kHz). The track is real, so block n_S − b is the complex conjugate
 //! of block b: only b = 0 … n_S/2 are integrated and the others enter as 2 Re(…).
 //!
 //! Damping in time: pads and ballast viscous, c = η k / ω_d at f_d ([`super::TrackParams`]
 //! `viscous_at_hz`); rail modes c_m = η_r ω_m (their loss factor at their own frequency).
+//!
+//! # One product per step
+//!
+//! The free part y = S⁻¹ r₀, r₀ = M u + C v with u = a₀ z + a₁ ż + z̈, v = a₂ z + ż
+//! (a₀ = 4/h², a₁ = 4/h, a₂ = 2/h), would take two dense products per block (C v, then S⁻¹ r₀).
+//! The pads' damping is proportional to their stiffness (c_p = η_p / ω_d), so
+//! C = c_p K + D with D sparse: on the rail rows diagonal (η_r ω_m − c_p ω_m²), on the
+//! sleeper's rows the ballast's (c_b − c_p) K_b, zero between rails and sleeper. Then
+//! S = γ K + a₂ D + a₀ M, γ = 1 + a₂ c_p, and S⁻¹ K = (I − S⁻¹ (a₂ D + a₀ M)) / γ give
+//!
+//!   y = (c_p/γ) v + S⁻¹ [M (u − (c_p a₀/γ) v) + D v / γ],
+//!
+//! one product by S⁻¹ per block for the free part and one by its rail columns for the loads
+//! at t + h (z_{n+1} = y + S⁻¹ f_{n+1}). Exact algebra: the two forms differ by round-off
+//! (test `one_product_step_is_the_two_product_step`). S⁻¹ is kept column-major with its real
+//! and imaginary parts apart, and the products run down its columns (each row's sum in the
+//! columns' order, as row by row), which the compiler vectorises.
 //!
 //! Wheels move along the ring (x = x₀ + v t, any x, wrapped by the periodicity): a force F on
 //! rail r's head at x enters every mode as ψ̄ · R_rᵀ F e^{−iκx}/√l_R; the head's displacement and
@@ -60,9 +76,16 @@ struct TBlock {
     /// [`TimeTrack::pose_of`]): u_x = a_re + i a_im, u_y, u_z, θ_x real, θ_y = −iκ u_z, θ_z = iκ u_y;
     /// stored as [a_re, a_im, u_y, u_z, θ_x, κ u_y, κ u_z].
     coef: [Vec<[f64; 7]>; 2],
-    /// S⁻¹ and C, row-major n × n.
-    sinv: Vec<c64>,
+    /// S⁻¹ column-major n × n, real and imaginary parts apart (column j at j n .. (j + 1) n):
+    /// the step's products run down the columns, which the compiler vectorises.
+    sinv_re: Vec<f64>,
+    sinv_im: Vec<f64>,
+    /// C, row-major n × n (for the reference step of the tests and the consistent start).
     c: Vec<c64>,
+    /// D = C − c_p K (module docs, "One product per step"): its diagonal on the rail rows and
+    /// its sleeper block (c_b − c_p) K_ballast, both divided by γ = 1 + a₂ c_p.
+    d_rail: Vec<f64>,
+    d_sleeper: [[f64; 6]; 6],
     z: Vec<c64>,
     zd: Vec<c64>,
     zdd: Vec<c64>,
@@ -81,7 +104,11 @@ pub struct TimeTrack<R: Deref<Target = RingTrack>> {
     pub h: f64,
     pub t: f64,
     blocks: Vec<TBlock>,
-    scratch: Vec<c64>,
+    /// c_p / γ and c_p a₀ / γ of the one-product step (module docs).
+    cp_gamma: f64,
+    beta: f64,
+    /// Scratch of the products: the right-hand side and the accumulators, real and imaginary.
+    scratch: [Vec<f64>; 4],
     /// Highest |c| of the rail waves.
     cmax: usize,
 }
@@ -144,6 +171,16 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
                 v
             });
             let sinv = s_eff.partial_piv_lu().solve(Mat::<c64>::identity(n, n));
+            // D = C − c_p K: the rails' own damping less c_p ω² on their diagonal, the
+            // ballast's (c_b − c_p) K_b on the sleeper's; the pads' part of C is c_p K exactly.
+            let gamma = 1.0 + cp * 2.0 / h;
+            let d_rail = (0..2 * nb)
+                .map(|i| {
+                    let w = track.waves[blk.waves[i % nb]].omega;
+                    (er * w - cp * w * w) / gamma
+                })
+                .collect();
+            let d_sleeper = track.kballast.map(|row| row.map(|kb| (cb - cp) * kb / gamma));
             let weight = if b == 0 || 2 * b == ns { 1.0 } else { 2.0 };
             let zero = vec![c64::new(0.0, 0.0); n];
             let pose: [Vec<[c64; 6]>; 2] =
@@ -178,7 +215,10 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
                 pose,
                 cidx,
                 coef,
-                sinv: (0..n * n).map(|ij| sinv[(ij / n, ij % n)]).collect(),
+                sinv_re: (0..n * n).map(|ji| sinv[(ji % n, ji / n)].re).collect(),
+                sinv_im: (0..n * n).map(|ji| sinv[(ji % n, ji / n)].im).collect(),
+                d_rail,
+                d_sleeper,
                 c: (0..n * n).map(|ij| c[(ij / n, ij % n)]).collect(),
                 z: zero.clone(),
                 zd: zero.clone(),
@@ -189,12 +229,16 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
                 k,
             });
         }
+        let gamma = 1.0 + cp * 2.0 / h;
+        let largest = blocks.iter().map(|b| b.n).max().unwrap_or(0);
         Ok(TimeTrack {
             track,
             h,
             t: 0.0,
             blocks,
-            scratch: vec![],
+            cp_gamma: cp / gamma,
+            beta: cp * 4.0 / (h * h) / gamma,
+            scratch: std::array::from_fn(|_| vec![0.0; largest]),
             cmax,
         })
     }
@@ -332,34 +376,73 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
     }
 
     /// The free part of a step: y = S⁻¹ r₀ with r₀ = M (a₀ z + a₁ ż + z̈) + C (a₂ z + ż), the
-    /// response to the state alone ([`TimeTrack::end_step`] adds the loads at t + h).
+    /// response to the state alone ([`TimeTrack::end_step`] adds the loads at t + h). Formed
+    /// with one product by S⁻¹ (module docs, "One product per step").
     pub fn begin_step(&mut self) {
         let h = self.h;
         let (a0, a1, a2) = (4.0 / (h * h), 4.0 / h, 2.0 / h);
-        let mut r = std::mem::take(&mut self.scratch);
+        let (cg, beta) = (self.cp_gamma, self.beta);
+        let [g_re, g_im, acc_re, acc_im] = &mut self.scratch;
         for blk in &mut self.blocks {
             let n = blk.n;
-            r.clear();
-            r.extend((0..n).map(|i| blk.z[i] * a2 + blk.zd[i]));
-            // f_next is scratch here: r₀.
+            let nr = n - 6;
+            // y holds v = a₂ z + ż until the product is done.
             for i in 0..n {
-                let row = &blk.c[i * n..(i + 1) * n];
-                let mut acc = (blk.z[i] * a0 + blk.zd[i] * a1 + blk.zdd[i]) * blk.m[i];
-                for (a, y) in row.iter().zip(&r) {
-                    acc += a * y;
+                let v = blk.z[i] * a2 + blk.zd[i];
+                let u = blk.z[i] * a0 + blk.zd[i] * a1 + blk.zdd[i];
+                let mut g = (u - v * beta) * blk.m[i];
+                if i < nr {
+                    g += v * blk.d_rail[i];
                 }
-                blk.f_next[i] = acc;
+                blk.y[i] = v;
+                g_re[i] = g.re;
+                g_im[i] = g.im;
             }
+            for (a, row) in blk.d_sleeper.iter().enumerate() {
+                let mut g = c64::new(0.0, 0.0);
+                for (d, v) in row.iter().zip(&blk.y[nr..n]) {
+                    g += *v * *d;
+                }
+                g_re[nr + a] += g.re;
+                g_im[nr + a] += g.im;
+            }
+            acc_re[..n].fill(0.0);
+            acc_im[..n].fill(0.0);
+            gaxpy(n, n, &blk.sinv_re, &blk.sinv_im, g_re, g_im, acc_re, acc_im);
             for i in 0..n {
-                let row = &blk.sinv[i * n..(i + 1) * n];
+                blk.y[i] = blk.y[i] * cg + c64::new(acc_re[i], acc_im[i]);
+            }
+        }
+    }
+
+    /// [`TimeTrack::begin_step`] as the equations of the module docs state it, two products
+    /// per block (C (a₂ z + ż), then S⁻¹ r₀): the reference the one-product step is tested
+    /// against.
+    #[cfg(test)]
+    pub(super) fn begin_step_reference(&mut self) {
+        let h = self.h;
+        let (a0, a1, a2) = (4.0 / (h * h), 4.0 / h, 2.0 / h);
+        for blk in &mut self.blocks {
+            let n = blk.n;
+            let r: Vec<c64> = (0..n).map(|i| blk.z[i] * a2 + blk.zd[i]).collect();
+            let r0: Vec<c64> = (0..n)
+                .map(|i| {
+                    let row = &blk.c[i * n..(i + 1) * n];
+                    let mut acc = (blk.z[i] * a0 + blk.zd[i] * a1 + blk.zdd[i]) * blk.m[i];
+                    for (a, y) in row.iter().zip(&r) {
+                        acc += a * y;
+                    }
+                    acc
+                })
+                .collect();
+            for i in 0..n {
                 let mut acc = c64::new(0.0, 0.0);
-                for (a, y) in row.iter().zip(&blk.f_next) {
-                    acc += a * y;
+                for (j, y) in r0.iter().enumerate() {
+                    acc += blk.sinv(i, j) * y;
                 }
                 blk.y[i] = acc;
             }
         }
-        self.scratch = r;
     }
 
     /// The free response's pose of rail r's head for its shapes at t + h, and
@@ -401,16 +484,22 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
         }
         let h = self.h;
         let (a0, a1) = (4.0 / (h * h), 4.0 / h);
+        let [f_re, f_im, acc_re, acc_im] = &mut self.scratch;
         for blk in &mut self.blocks {
             let n = blk.n;
             let nr = 2 * blk.waves.len();
+            // f_next lives on the rail rows only: the first nr columns of S⁻¹.
+            for (i, f) in blk.f_next[..nr].iter().enumerate() {
+                f_re[i] = f.re;
+                f_im[i] = f.im;
+            }
+            for (i, y) in blk.y.iter().enumerate() {
+                acc_re[i] = y.re;
+                acc_im[i] = y.im;
+            }
+            gaxpy(n, nr, &blk.sinv_re, &blk.sinv_im, f_re, f_im, acc_re, acc_im);
             for i in 0..n {
-                // f_next lives on the rail rows only.
-                let row = &blk.sinv[i * n..i * n + nr];
-                let mut acc = blk.y[i];
-                for (a, y) in row.iter().zip(&blk.f_next[..nr]) {
-                    acc += a * y;
-                }
+                let acc = c64::new(acc_re[i], acc_im[i]);
                 let zdd = (acc - blk.z[i]) * a0 - blk.zd[i] * a1 - blk.zdd[i];
                 blk.zd[i] += (blk.zdd[i] + zdd) * (h / 2.0);
                 blk.zdd[i] = zdd;
@@ -441,7 +530,6 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
         let mut g = [[0.0; 6]; 6];
         for blk in &self.blocks {
             let nb = blk.waves.len();
-            let n = blk.n;
             let p: Vec<[c64; 6]> = blk.pose[rail]
                 .iter()
                 .zip(&blk.cidx)
@@ -451,8 +539,9 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
                 // u = S⁻¹ P̄ e_col on the rail's rows.
                 let u: Vec<c64> = (0..nb)
                     .map(|i| {
-                        let row = &blk.sinv[(rail * nb + i) * n..(rail * nb + i + 1) * n];
-                        (0..nb).map(|j| row[rail * nb + j] * p[j][col].conj()).sum()
+                        (0..nb)
+                            .map(|j| blk.sinv(rail * nb + i, rail * nb + j) * p[j][col].conj())
+                            .sum()
                     })
                     .collect();
                 for (k, gk) in g.iter_mut().enumerate() {
@@ -547,6 +636,42 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
                 acc += blk.c[i * n + j] * blk.zd[j] + blk.k[(i, j)] * blk.z[j];
             }
             blk.zdd[i] = -acc / blk.m[i];
+        }
+    }
+}
+
+impl TBlock {
+    /// Entry (i, j) of S⁻¹.
+    fn sinv(&self, i: usize, j: usize) -> c64 {
+        c64::new(self.sinv_re[j * self.n + i], self.sinv_im[j * self.n + i])
+    }
+}
+
+/// acc += A[:, ..cols] x for A column-major n × n given by its real and imaginary parts: one
+/// column at a time, so that every row keeps its own sum in the order of the columns (the
+/// row-by-row products' result) and the rows' updates vectorise.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn gaxpy(
+    n: usize,
+    cols: usize,
+    a_re: &[f64],
+    a_im: &[f64],
+    x_re: &[f64],
+    x_im: &[f64],
+    acc_re: &mut [f64],
+    acc_im: &mut [f64],
+) {
+    let (acc_re, acc_im) = (&mut acc_re[..n], &mut acc_im[..n]);
+    for ((cr, ci), (xr, xi)) in a_re
+        .chunks_exact(n)
+        .zip(a_im.chunks_exact(n))
+        .zip(x_re.iter().zip(x_im))
+        .take(cols)
+    {
+        for (((ar, ai), r), i) in acc_re.iter_mut().zip(acc_im.iter_mut()).zip(cr).zip(ci) {
+            *ar += r * xr - i * xi;
+            *ai += r * xi + i * xr;
         }
     }
 }

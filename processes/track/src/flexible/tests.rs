@@ -346,3 +346,60 @@ fn rigid_equivalent_of_the_ring_is_the_pinned_body() {
     assert!(ratio < 1.0 && e.roll.stiffness < e.vertical.stiffness);
     assert!(e.roll.stiffness > 0.8 * e.vertical.stiffness);
 }
+
+/// The one-product step (`TimeTrack::begin_step`, integrate.rs "One product per step") is the
+/// two-product step of the equations (`begin_step_reference`) to round-off: two rings integrated
+/// side by side for 400 steps under both rails' wheel loads moving at 55.6 m/s (vertical,
+/// lateral and a moment, with a start correction every step as the model makes them), with and
+/// without damping. A wrong D, γ or β would part them at the first step by O(1).
+#[test]
+fn one_product_step_is_the_two_product_step() {
+    let t = track(16, 3000.0);
+    for damped in [true, false] {
+        let mut fast = TimeTrack::new(&t, 1e-4, damped).unwrap();
+        let mut reference = TimeTrack::new(&t, 1e-4, damped).unwrap();
+        for tt in [&mut fast, &mut reference] {
+            tt.kick_sleeper(2, 2, 0.01);
+        }
+        let (mut tab, mut hs) = (vec![], vec![]);
+        let (mut worst, mut largest) = (0.0f64, 0.0f64);
+        for n in 0..400 {
+            let x = 0.13 + 55.6 * n as f64 * 1e-4;
+            let s = (n as f64 * 0.05).sin();
+            let loads = [
+                HeadLoad {
+                    rail: 0,
+                    x,
+                    load: [1e3, 2e4 * s, -80e3, 500.0, 0.0, 0.0],
+                },
+                HeadLoad {
+                    rail: 1,
+                    x: x + 0.3,
+                    load: [0.0, -1e4, -75e3 + 5e3 * s, -300.0, 20.0, 0.0],
+                },
+            ];
+            for tt in [&mut fast, &mut reference] {
+                tt.head_shapes(x, &mut tab, &mut hs);
+                tt.correct_start(0, &hs, &[0.0, 100.0 * s, -200.0, 1.0, 0.0, 0.0]);
+            }
+            fast.begin_step();
+            reference.begin_step_reference();
+            fast.end_step(&loads);
+            reference.end_step(&loads);
+            for (rail, xr) in [(0, x), (1, x + 0.3), (0, x + 2.1)] {
+                let (pf, vf) = fast.pose(rail, xr);
+                let (pr, vr) = reference.pose(rail, xr);
+                for k in 0..6 {
+                    worst = worst
+                        .max((pf[k] - pr[k]).abs() / 1e-3)
+                        .max((vf[k] - vr[k]).abs() / 1e-1);
+                    largest = largest.max(pr[k].abs() / 1e-3);
+                }
+            }
+        }
+        let (ef, er) = (fast.energy(), reference.energy());
+        assert!(largest > 0.1, "the loads did not move the rails: {largest} mm");
+        assert!(worst < 1e-9, "damped {damped}: the steps part by {worst} (mm, 0.1 m/s)");
+        assert!((ef / er - 1.0).abs() < 1e-9, "damped {damped}: energy {ef} vs {er}");
+    }
+}
