@@ -291,18 +291,20 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
         let [qx, qy, qz, mx, my, mz] = *load;
         for blk in &mut self.blocks {
             let nb = blk.waves.len();
-            for (i, (a, ph)) in blk.coef[rail].iter().zip(&hs[off..off + nb]).enumerate() {
+            let rows = rail * nb..(rail + 1) * nb;
+            // The rail rows' modal masses are 1 (the modes are mass-normalised, [`super::ring`]):
+            // M⁻¹ f = f there.
+            let target = if into_next {
+                &mut blk.f_next[rows]
+            } else {
+                &mut blk.zdd[rows]
+            };
+            for ((t, a), ph) in target.iter_mut().zip(&blk.coef[rail]).zip(&hs[off..off + nb]) {
                 let g = c64::new(
                     a[0] * qx + a[2] * qy + a[3] * qz + a[4] * mx,
                     -a[1] * qx + a[6] * my - a[5] * mz,
                 );
-                let acc = ph.conj() * g;
-                let row = rail * nb + i;
-                if into_next {
-                    blk.f_next[row] += acc;
-                } else {
-                    blk.zdd[row] += acc / blk.m[row];
-                }
+                *t += ph.conj() * g;
             }
             off += nb;
         }
@@ -649,10 +651,50 @@ impl TBlock {
 
 /// acc += A[:, ..cols] x for A column-major n × n given by its real and imaginary parts: one
 /// column at a time, so that every row keeps its own sum in the order of the columns (the
-/// row-by-row products' result) and the rows' updates vectorise.
+/// row-by-row products' result) and the rows' updates vectorise. With AVX (checked at run
+/// time) four rows at a time: the same products and sums in the same order, lane by lane, so
+/// the same result to the bit (no fused multiply–add).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 fn gaxpy(
+    n: usize,
+    cols: usize,
+    a_re: &[f64],
+    a_im: &[f64],
+    x_re: &[f64],
+    x_im: &[f64],
+    acc_re: &mut [f64],
+    acc_im: &mut [f64],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the processor has AVX, checked just above.
+        unsafe { gaxpy_avx(n, cols, a_re, a_im, x_re, x_im, acc_re, acc_im) };
+        return;
+    }
+    gaxpy_body(n, cols, a_re, a_im, x_re, x_im, acc_re, acc_im);
+}
+
+/// [`gaxpy`] compiled for AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn gaxpy_avx(
+    n: usize,
+    cols: usize,
+    a_re: &[f64],
+    a_im: &[f64],
+    x_re: &[f64],
+    x_im: &[f64],
+    acc_re: &mut [f64],
+    acc_im: &mut [f64],
+) {
+    gaxpy_body(n, cols, a_re, a_im, x_re, x_im, acc_re, acc_im);
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn gaxpy_body(
     n: usize,
     cols: usize,
     a_re: &[f64],

@@ -176,6 +176,8 @@ pub struct FlexibleTrack {
     /// Step compliance per rail over the bay, TABLE_POINTS + 1 points (the last = the first).
     compliance: [Vec<Matrix6<f64>>; 2],
     wheels: Vec<Wheel>,
+    /// Scratch of the phase tables ([`TimeTrack::head_shapes`]), kept between steps.
+    tab: Vec<c64>,
     tared: bool,
     step: u64,
     output_every: u64,
@@ -284,6 +286,7 @@ impl FlexibleTrack {
             contact_load: 56e3,
             compliance,
             wheels,
+            tab: vec![],
             tared: false,
             step: 0,
             output_every: output_every.max(1),
@@ -438,7 +441,7 @@ impl TrackModel for FlexibleTrack {
         // The step: the free response, the loads at t_{n+1} with the track's response, the rest.
         self.time.begin_step();
         let mut loads: Vec<[f64; 6]> = Vec::with_capacity(nw);
-        let mut tab = vec![];
+        let mut tab = std::mem::take(&mut self.tab);
         let mut frees = Vec::with_capacity(nw);
         for i in 0..nw {
             let x1 = self.x_at(i, n + 1);
@@ -473,6 +476,7 @@ impl TrackModel for FlexibleTrack {
             self.wheels[i].hs = hs;
             self.wheels[i].used = q;
         }
+        self.tab = tab;
         let at: Vec<(usize, &[c64], [f64; 6])> = self
             .wheels
             .iter()
