@@ -9,8 +9,9 @@
 //!   S z_{n+1} = f_{n+1} + M (4/h² z_n + 4/h ż_n + z̈_n) + C (2/h z_n + ż_n),  S = K + 2/h C + 4/h² M,
 //!   z̈_{n+1} = 4/h² (z_{n+1} − z_n) − 4/h ż_n − z̈_n,  ż_{n+1} = ż_n + h/2 (z̈_n + z̈_{n+1}),
 //!
-//! S⁻¹ formed once per block (dense, ≤ 32 × 32 for 128 sleepers to 3 kHz). The track is real, so block n_S − b is the complex conjugate
-//! of block b: only b = 0 … n_S/2 are integrated and the others enter as 2 Re(…).
+//! S⁻¹ formed once per block (dense, ≤ 32 × 32 for 128 sleepers to 3 kHz). The track is real,
+//! so block n_S − b is the complex conjugate of block b: only b = 0 … n_S/2 are integrated and
+//! the others enter as 2 Re(…).
 //!
 //! Damping in time: pads and ballast viscous, c = η k / ω_d at f_d ([`super::TrackParams`]
 //! `viscous_at_hz`); rail modes c_m = η_r ω_m (their loss factor at their own frequency).
@@ -30,7 +31,8 @@
 //! at t + h (z_{n+1} = y + S⁻¹ f_{n+1}). Exact algebra: the two forms differ by round-off
 //! (test `one_product_step_is_the_two_product_step`). S⁻¹ is kept column-major with its real
 //! and imaginary parts apart, and the products run down its columns (each row's sum in the
-//! columns' order, as row by row), which the compiler vectorises.
+//! columns' order, as row by row), which the compiler vectorises (with AVX where the processor
+//! has it, checked at run time).
 //!
 //! Wheels move along the ring (x = x₀ + v t, any x, wrapped by the periodicity): a force F on
 //! rail r's head at x enters every mode as ψ̄ · R_rᵀ F e^{−iκx}/√l_R; the head's displacement and
