@@ -183,6 +183,8 @@ pub struct FlexibleTrack {
     /// Step compliance per rail over the bay, TABLE_POINTS + 1 points (the last = the first).
     compliance: [Vec<Matrix6<f64>>; 2],
     wheels: Vec<Wheel>,
+    /// Scratch of the phase tables ([`TimeTrack::head_shapes`]), kept between steps.
+    tab: Vec<c64>,
     tared: bool,
     /// The head loads of the settle phase's last exchange: the tare's loads.
     settle_loads: Option<Vec<Vector6<f64>>>,
@@ -293,6 +295,7 @@ impl FlexibleTrack {
             contact_load: 56e3,
             compliance,
             wheels,
+            tab: vec![],
             tared: false,
             settle_loads: None,
             step: 0,
@@ -460,7 +463,7 @@ impl TrackModel for FlexibleTrack {
         // The step: the free response, the loads at t_{n+1} with the track's response, the rest.
         self.time.begin_step();
         let mut loads: Vec<[f64; 6]> = Vec::with_capacity(nw);
-        let mut tab = vec![];
+        let mut tab = std::mem::take(&mut self.tab);
         let mut frees = Vec::with_capacity(nw);
         for i in 0..nw {
             let x1 = self.x_at(i, n + 1);
@@ -495,6 +498,7 @@ impl TrackModel for FlexibleTrack {
             self.wheels[i].hs = hs;
             self.wheels[i].used = q;
         }
+        self.tab = tab;
         let at: Vec<(usize, &[c64], [f64; 6])> = self
             .wheels
             .iter()
