@@ -339,7 +339,8 @@ fn a_disturbed_start_returns_to_the_settled_position<F: Fixture>() {
     let mut m = F::build();
     let mut rails = vec![RailState::default(); 8];
     m.rail_states(&mut rails);
-    m.settle(&contacts(&rails, Some((0, -3e3, 10e3)))).expect("settle exchange");
+    m.settle(&contacts(&rails, Some((0, -3e3, 10e3))))
+        .expect("settle exchange");
     m.settle(&contacts(&rails, None)).expect("settle exchange");
     let mut h = Vec::new();
     for n in 0..steps as u64 {
@@ -350,9 +351,9 @@ fn a_disturbed_start_returns_to_the_settled_position<F: Fixture>() {
         m.advance(n, &c).unwrap_or_else(|e| panic!("{}: {e}", F::MODEL));
     }
     let effect = |k: usize| {
-        h.iter()
-            .zip(&base)
-            .fold(0.0f64, |a, (r, b)| a.max((r[0].displacement[k] - b[0].displacement[k]).abs()))
+        h.iter().zip(&base).fold(0.0f64, |a, (r, b)| {
+            a.max((r[0].displacement[k] - b[0].displacement[k]).abs())
+        })
     };
     let window = steps - 300..steps;
     for k in [1, 2] {
