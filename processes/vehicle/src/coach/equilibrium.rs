@@ -169,11 +169,27 @@ impl Coach {
                 let residual = results.iter().map(|r| (r.force[2] - q_load).abs()).fold(0.0, f64::max);
                 let wheel_loads = results.iter().map(|r| r.force[2]).collect();
                 let rolling_radii = results.iter().map(|r| r.patches[0].rolling_radius).collect();
-                if self.state.q != centred.q {
+                if saved.q.iter().any(|v| *v != 0.0) {
                     // A disturbed start: the last exchange of the settle phase is the undisturbed
                     // coach in its static equilibrium, the loads the track tares its static
-                    // position to (`TrackModel::settle`); the disturbance then moves it.
-                    let disturbed = std::mem::replace(&mut self.state, centred);
+                    // position to (`TrackModel::settle`); the disturbance then moves it. The
+                    // undisturbed coach: every disturbed coordinate back at zero, a disturbed
+                    // wheelset also at the centred seat; the seats of the others (which differ
+                    // from zero when their two contacts differ) stay.
+                    let mut reference = self.state;
+                    for k in 0..reference.q.len() {
+                        if saved.q[k] != 0.0 {
+                            reference.q[k] = centred.q[k];
+                        }
+                    }
+                    for j in 0..4 {
+                        let i = WS + 6 * j;
+                        if (0..6).any(|k| saved.q[i + k] != 0.0) {
+                            reference.q[i + 2] = centred.q[i + 2];
+                            reference.q[i + 3] = centred.q[i + 3];
+                        }
+                    }
+                    let disturbed = std::mem::replace(&mut self.state, reference);
                     self.wheel_states(&mut wheels);
                     self.state = disturbed;
                     oracle.evaluate(&wheels, &mut results)?;
