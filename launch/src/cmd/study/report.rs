@@ -362,8 +362,8 @@ fn comparison(h: &mut String, r: &StudyResults) {
     h.push_str(
         "<p><b>Why the figures differ.</b> (1) Vehicle parameters: ours are the Manchester \
          benchmark coach's, the paper's come from its references [1, 2]; absolute critical speeds \
-         and hunting amplitudes differ for that reason alone (our RR coach hunts with a small \
-         tread limit cycle from about 200 km/h, the paper's not below 390 km/h), so the \
+         and hunting amplitudes differ for that reason alone (our RR coach hunts from about \
+         265 km/h at the study's 1e-4 s step, the paper's not below 390 km/h), so the \
          comparison is of orderings between configurations. (2) Creepage state: our centred \
          runs roll freely (the creepages follow from the motion), the paper's patches have a \
          prescribed spin; the power density maxima scale with the slip. (3) Contact model: the \
