@@ -263,10 +263,10 @@ fn collect_results(
 ) -> Result<bool, SdkError> {
     let run_id = link.ctx.run_id;
     got.iter_mut().for_each(|g| *g = false);
+    // The results first: the contacts publish the last settle exchange's results before the
+    // vehicle can report Settled and the launcher send Start, so they are there when Start is;
+    // a track that looked at Start first would miss them (and tare to the exchange before).
     link.wait_until(|l| {
-        if until_start && l.start_pending() {
-            return Ok(true);
-        }
         let mut all = true;
         for (i, s) in subs.iter().enumerate() {
             if !got[i] {
@@ -278,7 +278,7 @@ fn collect_results(
                 }
             }
         }
-        Ok(all)
+        Ok(all || (until_start && l.start_pending()))
     })?;
-    Ok(until_start && link.start_pending())
+    Ok(until_start && !got.iter().all(|g| *g) && link.start_pending())
 }
