@@ -15,10 +15,11 @@ use super::Shape;
 #[derive(Debug, Clone)]
 pub(super) struct Table {
     u0: f64,
-    h: f64,
-    /// Value and slope at the nodes u0 + k h.
-    v: Vec<f64>,
-    d: Vec<f64>,
+    /// 1 / node spacing, 1/mm.
+    inv_h: f64,
+    /// Per cell k the cubic c0 + c1 t + c2 t² + c3 t³ in t = (u − u0)/h − k ∈ [0, 1]: the
+    /// Hermite interpolant of the exact value and slope at its two nodes.
+    coef: Vec<[f64; 4]>,
     /// Cells evaluated by the exact shape.
     exact: Vec<bool>,
     inner: Box<Shape>,
@@ -38,11 +39,16 @@ impl Table {
             v.push(a);
             d.push(b);
         }
+        let coef = (0..n)
+            .map(|k| {
+                let (p0, p1, m0, m1) = (v[k], v[k + 1], d[k] * h, d[k + 1] * h);
+                [p0, m0, 3.0 * (p1 - p0) - 2.0 * m0 - m1, 2.0 * (p0 - p1) + m0 + m1]
+            })
+            .collect();
         let mut t = Table {
             u0: umin,
-            h,
-            v,
-            d,
+            inv_h: 1.0 / h,
+            coef,
             exact: vec![false; n],
             inner: Box::new(inner),
             exact_cells: 0,
@@ -53,7 +59,7 @@ impl Table {
                 let e = t.inner.eval_mm(u)[0];
                 let i = t.hermite(k, u)[0];
                 !((e - i).abs() <= tol)
-            }) || !(t.d[k].abs() < 1e3 && t.d[k + 1].abs() < 1e3);
+            }) || !(d[k].abs() < 1e3 && d[k + 1].abs() < 1e3);
             t.exact[k] = bad;
         }
         t.exact_cells = t.exact.iter().filter(|&&b| b).count();
@@ -61,24 +67,18 @@ impl Table {
     }
 
     fn hermite(&self, k: usize, u: f64) -> [f64; 3] {
-        let h = self.h;
-        let t = (u - (self.u0 + k as f64 * h)) / h;
-        let (p0, p1, m0, m1) = (self.v[k], self.v[k + 1], self.d[k] * h, self.d[k + 1] * h);
-        let (t2, t3) = (t * t, t * t * t);
-        let v =
-            (2.0 * t3 - 3.0 * t2 + 1.0) * p0 + (t3 - 2.0 * t2 + t) * m0 + (-2.0 * t3 + 3.0 * t2) * p1 + (t3 - t2) * m1;
-        let d1 = (6.0 * t2 - 6.0 * t) * p0
-            + (3.0 * t2 - 4.0 * t + 1.0) * m0
-            + (-6.0 * t2 + 6.0 * t) * p1
-            + (3.0 * t2 - 2.0 * t) * m1;
-        let d2 = (12.0 * t - 6.0) * p0 + (6.0 * t - 4.0) * m0 + (-12.0 * t + 6.0) * p1 + (6.0 * t - 2.0) * m1;
-        [v, d1 / h, d2 / (h * h)]
+        let t = (u - self.u0) * self.inv_h - k as f64;
+        let [c0, c1, c2, c3] = self.coef[k];
+        let v = c0 + t * (c1 + t * (c2 + t * c3));
+        let d1 = c1 + t * (2.0 * c2 + t * (3.0 * c3));
+        let d2 = 2.0 * c2 + t * (6.0 * c3);
+        [v, d1 * self.inv_h, d2 * (self.inv_h * self.inv_h)]
     }
 
     /// Value, slope and second derivative at u (mm), u inside the domain.
     pub(super) fn eval_mm(&self, u: f64) -> [f64; 3] {
         let n = self.exact.len();
-        let k = (((u - self.u0) / self.h) as usize).min(n - 1);
+        let k = (((u - self.u0) * self.inv_h) as usize).min(n - 1);
         if self.exact[k] {
             self.inner.eval_mm(u)
         } else {

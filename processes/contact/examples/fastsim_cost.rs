@@ -48,7 +48,12 @@ fn main() {
         let Ok(mut c) = WheelRailContact::new(settings, geom.clone()) else {
             return;
         };
-        for _ in 0..100 {
+        // FASTSIM_COST_LOOPS passes over the poses (default 100; a few for callgrind).
+        let loops: usize = std::env::var("FASTSIM_COST_LOOPS")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(100);
+        for _ in 0..loops {
             for w in &poses {
                 let _ = std::hint::black_box(c.solve(0, 0, w, &rail, v));
             }

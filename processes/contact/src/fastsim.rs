@@ -104,46 +104,50 @@ fn march(
         n_slip: 0,
         n_contact: nx * ny,
     };
+    let (xi_l1, eta_l2, phi_l3) = (creep.xi / l1, creep.eta / l2, creep.phi / l3);
+    let p0_a2 = p0 / (a * a);
     for iy in 0..ny {
         let y = -b + (iy as f64 + 0.5) * dy;
         let ay = a * (1.0 - (y / b).powi(2)).max(0.0).sqrt();
         let dx = 2.0 * ay / nx as f64;
+        // Per strip: the x increment of the adhesion traction, the y increment's constant and
+        // x-proportional parts, and the pressure p0 (1 − y²/b²) − (p0/a²) x².
+        let inc_x = (xi_l1 - phi_l3 * y) * dx;
+        let (inc_y0, inc_yx) = (eta_l2 * dx, phi_l3 * dx);
+        let p_y = p0 * (1.0 - (y / b).powi(2));
+        let rate = speed / dx;
         let (mut px, mut py) = (0.0, 0.0);
+        let (mut sum_tx, mut sum_ty, mut sum_xty, mut sum_power) = (0.0, 0.0, 0.0, 0.0);
         // From the leading edge (+a(y)) backwards.
         for k in 0..nx {
             let x = ay - (k as f64 + 0.5) * dx;
-            let i = iy * nx + (nx - 1 - k);
-            let pr = p0 * (1.0 - (x / a).powi(2) - (y / b).powi(2)).max(0.0);
-            let ax = px - (creep.xi / l1 - creep.phi * y / l3) * dx;
-            let ay_ = py - (creep.eta / l2 + creep.phi * x / l3) * dx;
+            let pr = (p_y - p0_a2 * x * x).max(0.0);
+            let ax = px - inc_x;
+            let ay_ = py - (inc_y0 + inc_yx * x);
             let bound = mu * pr;
-            // (x² + y²)^½ rather than hypot: no overflow at these magnitudes, and 5x faster.
-            let mag = (ax * ax + ay_ * ay_).sqrt();
-            let (tx, ty, st) = if mag > bound {
-                let f = if mag > 0.0 { bound / mag } else { 0.0 };
-                (ax * f, ay_ * f, ElementState::Slip)
+            let mag2 = ax * ax + ay_ * ay_;
+            let (tx, ty, st, power_density) = if mag2 > bound * bound {
+                // Slip: the traction scaled back to the bound; the slip velocity from the
+                // elastic rate, s = V L (τ_adh − τ) / dx per component (L1, L2), so the
+                // power density |τ| |s| = bound (1 − f) V/dx |(L1 τx_adh, L2 τy_adh)|.
+                let mag = mag2.sqrt();
+                let f = bound / mag;
+                let (lx, ly) = (l1 * ax, l2 * ay_);
+                let pd = bound * (1.0 - f) * rate * (lx * lx + ly * ly).sqrt();
+                (ax * f, ay_ * f, ElementState::Slip, pd)
             } else {
-                (ax, ay_, ElementState::Adhesion)
+                (ax, ay_, ElementState::Adhesion, 0.0)
             };
-            // Slip velocity from the elastic rate: s = V (L·(τ_adh − τ))/dx per component
-            // (zero in adhesion, and so the power density).
-            let power_density = if st == ElementState::Slip {
-                // Rigid slip plus elastic rate; L differs per component; use L1 / L2.
-                let (sx, sy) = (speed * l1 * (ax - tx) / dx, speed * l2 * (ay_ - ty) / dx);
-                ((tx * tx + ty * ty) * (sx * sx + sy * sy)).sqrt()
-            } else {
-                0.0
-            };
-            t.fx += tx * dx * dy;
-            t.fy += ty * dx * dy;
-            t.mz += (x * ty - y * tx) * dx * dy;
-            t.power += power_density * dx * dy;
+            sum_tx += tx;
+            sum_ty += ty;
+            sum_xty += x * ty;
+            sum_power += power_density;
             t.max_power_density = t.max_power_density.max(power_density);
             if st == ElementState::Slip {
                 t.n_slip += 1;
             }
             cell(&Cell {
-                i,
+                i: iy * nx + (nx - 1 - k),
                 x,
                 y,
                 area: dx * dy,
@@ -156,6 +160,11 @@ fn march(
             px = tx;
             py = ty;
         }
+        let da = dx * dy;
+        t.fx += sum_tx * da;
+        t.fy += sum_ty * da;
+        t.mz += (sum_xty - y * sum_tx) * da;
+        t.power += sum_power * da;
     }
     Ok(t)
 }

@@ -262,6 +262,24 @@ pub struct WheelsetGeometry {
     s_flange_steepest: Option<f64>,
 }
 
+/// Newton steps over the angle θ of a wheel slice below this (rad) are taken on the quadratic
+/// model of the gap instead of evaluating again: the model is off by the cubic term,
+/// about r δθ³ / 6 < 2e-16 m (and, across a jump Δz'' of the rail's curvature, Δz'' (r δθ)² / 2
+/// < 1e-9 m), the point by r δθ² / 2 < 3e-11 m.
+const QUADRATIC_STEP: f64 = 1e-5;
+
+/// sin θ and cos θ; Taylor polynomials for |θ| <= 0.1 rad (the angles of the wheel slices over
+/// the rail; the first omitted terms θ¹³/13! and θ¹²/12! are below 3e-21), libm beyond.
+fn small_sin_cos(theta: f64) -> (f64, f64) {
+    if theta.abs() > 0.1 {
+        return theta.sin_cos();
+    }
+    let t2 = theta * theta;
+    let sin = theta * (1.0 - t2 / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0 * (1.0 - t2 / 72.0 * (1.0 - t2 / 110.0)))));
+    let cos = 1.0 - t2 / 2.0 * (1.0 - t2 / 12.0 * (1.0 - t2 / 30.0 * (1.0 - t2 / 56.0 * (1.0 - t2 / 90.0))));
+    (sin, cos)
+}
+
 /// Minimum of the gap over θ for one wheel slice.
 #[derive(Debug, Clone, Copy)]
 struct Slice {
@@ -590,32 +608,47 @@ impl Scan<'_> {
         let mut out = None;
         let mut converged = !yawed;
         for _ in 0..12 {
-            let (st, ct) = theta.sin_cos();
+            let (st, ct) = small_sin_cos(theta);
             let p = wp.centre + wp.rot * Vector3::new(r * st, ya, -r * ct);
             let (u, w) = rp.to_profile(&p);
             let [z, z1, z2] = self.rail.eval(u)?;
-            out = Some(Slice {
+            let here = Slice {
                 gap: w - z,
                 theta,
                 u,
                 point: p,
                 rail_z: z,
                 rail_slope: z1,
-            });
+            };
+            out = Some(here);
             if !yawed {
                 break;
             }
+            // First and second derivatives of the point and of the gap g(θ) = w − z(u).
             let p1 = wp.rot * Vector3::new(r * ct, 0.0, r * st);
             let p2 = wp.rot * Vector3::new(-r * st, 0.0, r * ct);
-            let g1 = ev.dot(&p1) - z1 * eu.dot(&p1);
-            let g2 = ev.dot(&p2) - z2 * eu.dot(&p1).powi(2) - z1 * eu.dot(&p2);
+            let u1 = eu.dot(&p1);
+            let g1 = ev.dot(&p1) - z1 * u1;
+            let g2 = ev.dot(&p2) - z2 * u1 * u1 - z1 * eu.dot(&p2);
             if !(g2 > 0.0) {
                 break;
             }
             let step = (g1 / g2).clamp(-0.2, 0.2);
-            // The gap at θ is off its minimum by g2 step² / 2: below 1e-18 m once the step
-            // is below 1e-9 rad (g2 ≈ r).
-            if step.abs() < 1e-9 {
+            if step.abs() < QUADRATIC_STEP {
+                // The last step on the quadratic model of the gap, point and rail height
+                // (module constant: its error is far below a nanometre).
+                let d = -step;
+                let dp = p1 * d + p2 * (0.5 * d * d);
+                let du = eu.dot(&dp);
+                let gap = here.gap + d * (g1 + 0.5 * g2 * d);
+                out = Some(Slice {
+                    gap,
+                    theta: theta + d,
+                    u: u + du,
+                    point: p + dp,
+                    rail_z: w + ev.dot(&dp) - gap,
+                    rail_slope: z1 + z2 * du,
+                });
                 converged = true;
                 break;
             }
@@ -777,23 +810,44 @@ pub fn gap_slices(
     rp: &RailPlacement,
     samples: &[f64],
 ) -> Vec<Option<GapSlice>> {
+    gap_slices_after(wheel, wp, rail, rp, None, samples)
+}
+
+/// [`gap_slices`] continuing from a slice already computed just before `samples[0]` (its angle
+/// starts Newton there).
+pub fn gap_slices_after(
+    wheel: &Profile,
+    wp: &WheelPlacement,
+    rail: &Profile,
+    rp: &RailPlacement,
+    before: Option<&GapSlice>,
+    samples: &[f64],
+) -> Vec<Option<GapSlice>> {
     let scan = Scan {
         wheel,
         rail,
         samples: &[],
         potential_gap: 0.0,
     };
-    // Newton starts from the previous slice's angle (the slices are neighbours on the profile);
-    // from θ = 0 where that did not converge.
-    let mut theta = 0.0;
+    // Newton starts from the angle extrapolated linearly from the two previous slices (the
+    // slices are neighbours on the profile), or the previous one's; from θ = 0 where that did
+    // not converge.
+    let mut last: [Option<(f64, f64)>; 2] = [before.map(|b| (b.s, b.theta)), None];
     samples
         .iter()
         .map(|&s| {
-            let sl = match scan.slice_from(wp, rp, s, theta) {
+            let theta0 = match last {
+                [Some((s1, t1)), Some((s2, t2))] if s1 != s2 && ((s - s1) / (s1 - s2)).abs() <= 2.0 => {
+                    t1 + (t1 - t2) * (s - s1) / (s1 - s2)
+                }
+                [Some((_, t1)), _] => t1,
+                _ => 0.0,
+            };
+            let sl = match scan.slice_from(wp, rp, s, theta0) {
                 Some((sl, true)) => sl,
                 _ => scan.slice(wp, rp, s)?,
             };
-            theta = sl.theta;
+            last = [Some((s, sl.theta)), last[0]];
             let (z, z1) = (sl.rail_z, sl.rail_slope);
             Some(GapSlice {
                 s,
@@ -928,4 +982,23 @@ fn steepest_flange_point(wheel: &Profile, tip: f64) -> Option<f64> {
         (s0 + step).min(0.0),
         1e-9,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::small_sin_cos;
+
+    #[test]
+    fn the_small_angle_sine_and_cosine_are_libm_s_to_the_last_bits() {
+        for k in -2000..=2000 {
+            let theta = k as f64 * 1e-4 + 1.234e-7;
+            let (s, c) = small_sin_cos(theta);
+            let (se, ce) = theta.sin_cos();
+            assert!(
+                (s - se).abs() <= 4.0 * f64::EPSILON * se.abs().max(1e-300),
+                "sin {theta}: {s} vs {se}"
+            );
+            assert!((c - ce).abs() <= 2.0 * f64::EPSILON, "cos {theta}: {c} vs {ce}");
+        }
+    }
 }

@@ -36,7 +36,7 @@
 
 use nalgebra::Vector3;
 
-use crate::geometry::{GapSlice, GeometryError, RailPlacement, WheelPlacement, gap_slices};
+use crate::geometry::{GapSlice, GeometryError, RailPlacement, WheelPlacement, gap_slices, gap_slices_after};
 use crate::profile::Profile;
 
 /// Step of the first scan of the wheel profile, m.
@@ -379,7 +379,10 @@ fn scan(
             fine.push((j0, coarse[i]));
         }
         let inner: Vec<f64> = (1..FINE_DIVISIONS).map(|k| s_of(j0 + k)).collect();
-        for (k, sl) in gap_slices(wheel, wp, rail, rp, &inner).into_iter().enumerate() {
+        for (k, sl) in gap_slices_after(wheel, wp, rail, rp, coarse[i].as_ref(), &inner)
+            .into_iter()
+            .enumerate()
+        {
             fine.push((j0 + 1 + k, sl));
         }
         fine.push((j0 + FINE_DIVISIONS, coarse[i + 1]));
