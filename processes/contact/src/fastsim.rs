@@ -106,67 +106,165 @@ fn march(
     };
     let (xi_l1, eta_l2, phi_l3) = (creep.xi / l1, creep.eta / l2, creep.phi / l3);
     let p0_a2 = p0 / (a * a);
+    // Per strip: its y, half length a(y) and cell length, the x increment of the adhesion
+    // traction, the y increment's constant and x-proportional parts, the pressure's
+    // p0 (1 − y²/b²) (the pressure is that − (p0/a²) x²) and V/dx.
+    let column = || Vec::with_capacity(ny);
+    let mut st = Strips {
+        y: column(),
+        ay: column(),
+        dx: column(),
+        inc_x: column(),
+        inc_y0: column(),
+        inc_yx: column(),
+        p_y: column(),
+        rate: column(),
+        px: vec![0.0; ny],
+        py: vec![0.0; ny],
+        sum_tx: vec![0.0; ny],
+        sum_ty: vec![0.0; ny],
+        sum_xty: vec![0.0; ny],
+        sum_power: vec![0.0; ny],
+        max_power: vec![0.0; ny],
+        n_slip: vec![0.0; ny],
+    };
     for iy in 0..ny {
         let y = -b + (iy as f64 + 0.5) * dy;
         let ay = a * (1.0 - (y / b).powi(2)).max(0.0).sqrt();
         let dx = 2.0 * ay / nx as f64;
-        // Per strip: the x increment of the adhesion traction, the y increment's constant and
-        // x-proportional parts, and the pressure p0 (1 − y²/b²) − (p0/a²) x².
-        let inc_x = (xi_l1 - phi_l3 * y) * dx;
-        let (inc_y0, inc_yx) = (eta_l2 * dx, phi_l3 * dx);
-        let p_y = p0 * (1.0 - (y / b).powi(2));
-        let rate = speed / dx;
-        let (mut px, mut py) = (0.0, 0.0);
-        let (mut sum_tx, mut sum_ty, mut sum_xty, mut sum_power) = (0.0, 0.0, 0.0, 0.0);
-        // From the leading edge (+a(y)) backwards.
-        for k in 0..nx {
-            let x = ay - (k as f64 + 0.5) * dx;
-            let pr = (p_y - p0_a2 * x * x).max(0.0);
-            let ax = px - inc_x;
-            let ay_ = py - (inc_y0 + inc_yx * x);
-            let bound = mu * pr;
-            let mag2 = ax * ax + ay_ * ay_;
-            let (tx, ty, st, power_density) = if mag2 > bound * bound {
-                // Slip: the traction scaled back to the bound; the slip velocity from the
-                // elastic rate, s = V L (τ_adh − τ) / dx per component (L1, L2), so the
-                // power density |τ| |s| = bound (1 − f) V/dx |(L1 τx_adh, L2 τy_adh)|.
-                let mag = mag2.sqrt();
-                let f = bound / mag;
-                let (lx, ly) = (l1 * ax, l2 * ay_);
-                let pd = bound * (1.0 - f) * rate * (lx * lx + ly * ly).sqrt();
-                (ax * f, ay_ * f, ElementState::Slip, pd)
+        st.y.push(y);
+        st.ay.push(ay);
+        st.dx.push(dx);
+        st.inc_x.push((xi_l1 - phi_l3 * y) * dx);
+        st.inc_y0.push(eta_l2 * dx);
+        st.inc_yx.push(phi_l3 * dx);
+        st.p_y.push(p0 * (1.0 - (y / b).powi(2)));
+        st.rate.push(speed / dx);
+    }
+    let law = Law { dy, l1, l2, mu, p0_a2 };
+    sweep(&law, &mut st, nx, &mut cell);
+    for j in 0..ny {
+        let da = st.dx[j] * dy;
+        t.fx += st.sum_tx[j] * da;
+        t.fy += st.sum_ty[j] * da;
+        t.mz += (st.sum_xty[j] - st.y[j] * st.sum_tx[j]) * da;
+        t.power += st.sum_power[j] * da;
+        if st.max_power[j] > t.max_power_density {
+            t.max_power_density = st.max_power[j];
+        }
+        t.n_slip += st.n_slip[j] as usize;
+    }
+    Ok(t)
+}
+
+/// The constants of the traction law over the patch.
+struct Law {
+    dy: f64,
+    l1: f64,
+    l2: f64,
+    mu: f64,
+    p0_a2: f64,
+}
+
+/// The strips of the march, one entry per strip in each column: their constants and the
+/// running state and sums of their cells.
+struct Strips {
+    y: Vec<f64>,
+    ay: Vec<f64>,
+    dx: Vec<f64>,
+    inc_x: Vec<f64>,
+    inc_y0: Vec<f64>,
+    inc_yx: Vec<f64>,
+    p_y: Vec<f64>,
+    rate: Vec<f64>,
+    /// Traction of the last cell marched.
+    px: Vec<f64>,
+    py: Vec<f64>,
+    sum_tx: Vec<f64>,
+    sum_ty: Vec<f64>,
+    sum_xty: Vec<f64>,
+    sum_power: Vec<f64>,
+    max_power: Vec<f64>,
+    n_slip: Vec<f64>,
+}
+
+/// Marches every strip from its leading edge, one cell of all strips at a time (the strips
+/// are independent, so their cells vectorise); with AVX (checked at run time) four strips per
+/// instruction. The same operations in the same order lane by lane (no fused multiply–add),
+/// so the same results to the bit either way.
+fn sweep(law: &Law, strips: &mut Strips, nx: usize, cell: &mut impl FnMut(&Cell)) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the processor has AVX, checked just above.
+        unsafe { sweep_avx(law, strips, nx, cell) };
+        return;
+    }
+    sweep_body(law, strips, nx, cell);
+}
+
+/// [`sweep`] compiled for AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn sweep_avx(law: &Law, strips: &mut Strips, nx: usize, cell: &mut impl FnMut(&Cell)) {
+    sweep_body(law, strips, nx, cell);
+}
+
+#[inline(always)]
+fn sweep_body(law: &Law, st: &mut Strips, nx: usize, cell: &mut impl FnMut(&Cell)) {
+    let ny = st.y.len();
+    let (y, ay0, dx) = (&st.y[..ny], &st.ay[..ny], &st.dx[..ny]);
+    let (inc_x, inc_y0, inc_yx) = (&st.inc_x[..ny], &st.inc_y0[..ny], &st.inc_yx[..ny]);
+    let (p_y, rate) = (&st.p_y[..ny], &st.rate[..ny]);
+    let (px, py) = (&mut st.px[..ny], &mut st.py[..ny]);
+    let (sum_tx, sum_ty, sum_xty) = (&mut st.sum_tx[..ny], &mut st.sum_ty[..ny], &mut st.sum_xty[..ny]);
+    let (sum_power, max_power, n_slip) = (&mut st.sum_power[..ny], &mut st.max_power[..ny], &mut st.n_slip[..ny]);
+    for k in 0..nx {
+        let centre = k as f64 + 0.5;
+        for j in 0..ny {
+            let x = ay0[j] - centre * dx[j];
+            let p = p_y[j] - law.p0_a2 * x * x;
+            let pr = if p > 0.0 { p } else { 0.0 };
+            let ax = px[j] - inc_x[j];
+            let ay = py[j] - (inc_y0[j] + inc_yx[j] * x);
+            let bound = law.mu * pr;
+            let mag2 = ax * ax + ay * ay;
+            // Slip where the adhesion traction exceeds the bound: scaled back to it. The slip
+            // velocity is the elastic rate s = V L (τ_adh − τ) / dx per component (L1, L2), so
+            // the power density |τ| |s| = bound (1 − f) V/dx |(L1 τx_adh, L2 τy_adh)|.
+            let slip = mag2 > bound * bound;
+            let f = if slip { bound / mag2.sqrt() } else { 1.0 };
+            let (lx, ly) = (law.l1 * ax, law.l2 * ay);
+            let pd = if slip {
+                bound * (1.0 - f) * rate[j] * (lx * lx + ly * ly).sqrt()
             } else {
-                (ax, ay_, ElementState::Adhesion, 0.0)
+                0.0
             };
-            sum_tx += tx;
-            sum_ty += ty;
-            sum_xty += x * ty;
-            sum_power += power_density;
-            t.max_power_density = t.max_power_density.max(power_density);
-            if st == ElementState::Slip {
-                t.n_slip += 1;
-            }
+            let (tx, ty) = (ax * f, ay * f);
+            sum_tx[j] += tx;
+            sum_ty[j] += ty;
+            sum_xty[j] += x * ty;
+            sum_power[j] += pd;
+            max_power[j] = if pd > max_power[j] { pd } else { max_power[j] };
+            n_slip[j] += if slip { 1.0 } else { 0.0 };
+            px[j] = tx;
+            py[j] = ty;
             cell(&Cell {
-                i: iy * nx + (nx - 1 - k),
+                i: j * nx + (nx - 1 - k),
                 x,
-                y,
-                area: dx * dy,
+                y: y[j],
+                area: dx[j] * law.dy,
                 pressure: pr,
                 tx,
                 ty,
-                state: st,
-                power_density,
+                state: if slip {
+                    ElementState::Slip
+                } else {
+                    ElementState::Adhesion
+                },
+                power_density: pd,
             });
-            px = tx;
-            py = ty;
         }
-        let da = dx * dy;
-        t.fx += sum_tx * da;
-        t.fy += sum_ty * da;
-        t.mz += (sum_xty - y * sum_tx) * da;
-        t.power += sum_power * da;
     }
-    Ok(t)
 }
 
 /// The totals of [`fastsim`] without allocating its cell arrays (the same march).
