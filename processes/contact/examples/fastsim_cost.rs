@@ -100,6 +100,21 @@ fn main() {
         );
         results.push(out);
     }
+    // FASTSIM_COST_DUMP=FILE: the force and moment of every pose in both modes (CSV), to
+    // compare two builds pose by pose.
+    if let Ok(path) = std::env::var("FASTSIM_COST_DUMP") {
+        let mut text = String::from("mode,pose,fx,fy,fz,mx,my,mz\n");
+        for (m, out) in results.iter().enumerate() {
+            for (k, r) in out.iter().enumerate() {
+                let [fx, fy, fz] = r.force;
+                let [mx, my, mz] = r.moment;
+                text += &format!("{m},{k},{fx:e},{fy:e},{fz:e},{mx:e},{my:e},{mz:e}\n");
+            }
+        }
+        if let Err(e) = std::fs::write(&path, text) {
+            eprintln!("cannot write {path}: {e}");
+        }
+    }
     let (mut dn, mut dt) = (0.0f64, 0.0f64);
     for (a, b) in results[0].iter().zip(&results[1]) {
         let f = |r: &ContactResult| nalgebra::Vector3::from(r.force);

@@ -810,55 +810,56 @@ pub fn gap_slices(
     rp: &RailPlacement,
     samples: &[f64],
 ) -> Vec<Option<GapSlice>> {
-    gap_slices_after(wheel, wp, rail, rp, None, samples)
+    let mut out = Vec::with_capacity(samples.len());
+    gap_slices_into(wheel, wp, rail, rp, None, samples.iter().copied(), &mut out);
+    out
 }
 
-/// [`gap_slices`] continuing from a slice already computed just before `samples[0]` (its angle
-/// starts Newton there).
-pub fn gap_slices_after(
+/// [`gap_slices`] appended to `out`, continuing from a slice already computed just before the
+/// first sample (its angle starts Newton there).
+pub fn gap_slices_into(
     wheel: &Profile,
     wp: &WheelPlacement,
     rail: &Profile,
     rp: &RailPlacement,
     before: Option<&GapSlice>,
-    samples: &[f64],
-) -> Vec<Option<GapSlice>> {
+    samples: impl IntoIterator<Item = f64>,
+    out: &mut Vec<Option<GapSlice>>,
+) {
     let scan = Scan {
         wheel,
         rail,
         samples: &[],
         potential_gap: 0.0,
     };
+    let (eu, ev) = (rp.e_u(), rp.e_v());
     // Newton starts from the angle extrapolated linearly from the two previous slices (the
     // slices are neighbours on the profile), or the previous one's; from θ = 0 where that did
     // not converge.
     let mut last: [Option<(f64, f64)>; 2] = [before.map(|b| (b.s, b.theta)), None];
-    samples
-        .iter()
-        .map(|&s| {
-            let theta0 = match last {
-                [Some((s1, t1)), Some((s2, t2))] if s1 != s2 && ((s - s1) / (s1 - s2)).abs() <= 2.0 => {
-                    t1 + (t1 - t2) * (s - s1) / (s1 - s2)
-                }
-                [Some((_, t1)), _] => t1,
-                _ => 0.0,
-            };
-            let sl = match scan.slice_from(wp, rp, s, theta0) {
-                Some((sl, true)) => sl,
-                _ => scan.slice(wp, rp, s)?,
-            };
-            last = [Some((s, sl.theta)), last[0]];
-            let (z, z1) = (sl.rail_z, sl.rail_slope);
-            Some(GapSlice {
-                s,
-                gap: sl.gap,
-                theta: sl.theta,
-                u_rail: sl.u,
-                rail_point: rp.point(sl.point.x, sl.u, z),
-                normal: (rp.e_v() - rp.e_u() * z1).normalize(),
-            })
+    out.extend(samples.into_iter().map(|s| {
+        let theta0 = match last {
+            [Some((s1, t1)), Some((s2, t2))] if s1 != s2 && ((s - s1) / (s1 - s2)).abs() <= 2.0 => {
+                t1 + (t1 - t2) * (s - s1) / (s1 - s2)
+            }
+            [Some((_, t1)), _] => t1,
+            _ => 0.0,
+        };
+        let sl = match scan.slice_from(wp, rp, s, theta0) {
+            Some((sl, true)) => sl,
+            _ => scan.slice(wp, rp, s)?,
+        };
+        last = [Some((s, sl.theta)), last[0]];
+        let (z, z1) = (sl.rail_z, sl.rail_slope);
+        Some(GapSlice {
+            s,
+            gap: sl.gap,
+            theta: sl.theta,
+            u_rail: sl.u,
+            rail_point: rp.point(sl.point.x, sl.u, z),
+            normal: (ev - eu * z1).normalize(),
         })
-        .collect()
+    }));
 }
 
 /// The highest vertical gap (along e_v, m) of the wheel slices between the wheel profile

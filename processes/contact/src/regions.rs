@@ -36,7 +36,7 @@
 
 use nalgebra::Vector3;
 
-use crate::geometry::{GapSlice, GeometryError, RailPlacement, WheelPlacement, gap_slices, gap_slices_after};
+use crate::geometry::{GapSlice, GeometryError, RailPlacement, WheelPlacement, gap_slices, gap_slices_into};
 use crate::profile::Profile;
 
 /// Step of the first scan of the wheel profile, m.
@@ -227,10 +227,12 @@ fn bounded_coarse(
     let n = w.mask.len();
     let mut coarse: Vec<Option<GapSlice>> = vec![None; n];
     let mut done = vec![false; n];
-    let eval = |list: &[usize], coarse: &mut Vec<Option<GapSlice>>, done: &mut Vec<bool>| {
-        let s: Vec<f64> = list.iter().map(|&i| s_of(i)).collect();
-        for (&i, sl) in list.iter().zip(gap_slices(wheel, wp, rail, rp, &s)) {
-            coarse[i] = sl;
+    let mut buf: Vec<Option<GapSlice>> = Vec::with_capacity(n);
+    let mut eval = |list: &[usize], coarse: &mut Vec<Option<GapSlice>>, done: &mut Vec<bool>| {
+        buf.clear();
+        gap_slices_into(wheel, wp, rail, rp, None, list.iter().map(|&i| s_of(i)), &mut buf);
+        for (&i, sl) in list.iter().zip(&buf) {
+            coarse[i] = *sl;
             done[i] = true;
         }
     };
@@ -369,7 +371,8 @@ fn scan(
         }
     };
     // Fine slices of the refined cells (fixed positions on the wheel profile).
-    let mut fine: Vec<(usize, Option<GapSlice>)> = Vec::new();
+    let mut fine: Vec<(usize, Option<GapSlice>)> = Vec::with_capacity(4 * FINE_DIVISIONS * 8);
+    let mut inner: Vec<Option<GapSlice>> = Vec::with_capacity(FINE_DIVISIONS);
     for i in 0..n {
         if gap(&coarse[i]).min(gap(&coarse[i + 1])) >= refine_gap {
             continue;
@@ -378,13 +381,10 @@ fn scan(
         if fine.last().is_none_or(|(j, _)| *j != j0) {
             fine.push((j0, coarse[i]));
         }
-        let inner: Vec<f64> = (1..FINE_DIVISIONS).map(|k| s_of(j0 + k)).collect();
-        for (k, sl) in gap_slices_after(wheel, wp, rail, rp, coarse[i].as_ref(), &inner)
-            .into_iter()
-            .enumerate()
-        {
-            fine.push((j0 + 1 + k, sl));
-        }
+        inner.clear();
+        let samples = (1..FINE_DIVISIONS).map(|k| s_of(j0 + k));
+        gap_slices_into(wheel, wp, rail, rp, coarse[i].as_ref(), samples, &mut inner);
+        fine.extend(inner.iter().enumerate().map(|(k, sl)| (j0 + 1 + k, *sl)));
         fine.push((j0 + FINE_DIVISIONS, coarse[i + 1]));
     }
     let smallest = fine.iter().map(|(_, s)| gap(s)).fold(smallest, f64::min);
@@ -428,9 +428,16 @@ fn scan(
                         out.ridges.push(ridge);
                         out.ridge_points.push(ridge_point);
                     }
+                    // Room for the run's slices up front (growing a Vec of slices one by one
+                    // copies it again and again).
+                    let room = fine.len();
+                    let mut slices = Vec::with_capacity(room);
+                    let mut depths = Vec::with_capacity(room);
+                    slices.push(sl);
+                    depths.push(-sl.gap * sl.normal.dot(&ev).abs());
                     current = Some(Run {
-                        slices: vec![sl],
-                        depths: vec![-sl.gap * sl.normal.dot(&ev).abs()],
+                        slices,
+                        depths,
                         left: before.map_or(sl.rail_point, |o| crossing(&sl, &o)),
                         right: sl.rail_point,
                     });
