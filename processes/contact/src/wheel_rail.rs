@@ -117,8 +117,13 @@ use crate::tangential::{Creepage, ElementState};
 /// Smallest half width of the differences that give the FASTSIM patch's curvatures, m.
 pub const CURVATURE_STENCIL: f64 = 1.0e-3;
 
-/// Passes that refit the equivalent ellipse's curvatures over its own half axes.
+/// Passes that refit the equivalent ellipse's curvatures over its own half axes (at most).
 pub const ELLIPSE_ITERATIONS: usize = 3;
+
+/// The refits stop once the half length moved by less than this share of itself: the
+/// stencil then moves by less than a micrometre and the curvature by far less than the
+/// interpolation error of the profiles.
+pub const ELLIPSE_TOLERANCE: f64 = 1e-4;
 
 /// Ridge (relative to the deeper region's vertical depth) below which two interpenetration
 /// regions of a FASTSIM wheel are blended into their union (0 at a ridge of zero gap).
@@ -702,8 +707,15 @@ impl WheelRailContact {
             return Ok(None);
         };
         for _ in 0..ELLIPSE_ITERATIONS {
-            match hertz_for(h.a.clamp(CURVATURE_STENCIL, 0.02)) {
-                Some(next) => h = next,
+            let stencil = h.a.clamp(CURVATURE_STENCIL, 0.02);
+            match hertz_for(stencil) {
+                Some(next) => {
+                    let moved = (next.a.clamp(CURVATURE_STENCIL, 0.02) - stencil).abs();
+                    h = next;
+                    if moved <= ELLIPSE_TOLERANCE * stencil {
+                        break;
+                    }
+                }
                 None => break,
             }
         }
