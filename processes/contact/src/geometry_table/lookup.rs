@@ -123,10 +123,18 @@ impl SideTable {
             for (node, w) in nodes.iter().zip(cell.weights) {
                 match node.and_then(|n| n.at(k)) {
                     Some((gk, z1)) => {
+                        // Plain comparisons: `at` gives finite values only (f64::min/max
+                        // pay for NaN handling in this inner loop).
                         g += w * gk;
-                        zmin = zmin.min(z1);
-                        zmax = zmax.max(z1);
-                        zabs = zabs.max(z1.abs());
+                        if z1 < zmin {
+                            zmin = z1;
+                        }
+                        if z1 > zmax {
+                            zmax = z1;
+                        }
+                        if z1.abs() > zabs {
+                            zabs = z1.abs();
+                        }
                     }
                     None => all = false,
                 }
