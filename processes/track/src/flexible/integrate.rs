@@ -78,8 +78,10 @@ struct TBlock {
     /// [`TimeTrack::pose_of`]): u_x = a_re + i a_im, u_y, u_z, θ_x real, θ_y = −iκ u_z, θ_z = iκ u_y;
     /// stored as [a_re, a_im, u_y, u_z, θ_x, κ u_y, κ u_z].
     coef: [Vec<[f64; 7]>; 2],
-    /// S⁻¹ column-major n × n, real and imaginary parts apart (column j at j n .. (j + 1) n):
-    /// the step's products run down the columns, which the compiler vectorises.
+    /// S⁻¹ column-major, real and imaginary parts apart, its columns padded with zero rows to
+    /// `ld` = n rounded up to a multiple of 4 (column j at j ld .. (j + 1) ld): the step's
+    /// products run down the columns four rows at a time.
+    ld: usize,
     sinv_re: Vec<f64>,
     sinv_im: Vec<f64>,
     /// C, row-major n × n (for the reference step of the tests and the consistent start).
@@ -91,8 +93,10 @@ struct TBlock {
     z: Vec<c64>,
     zd: Vec<c64>,
     zdd: Vec<c64>,
-    /// The free part S⁻¹ r₀ of the step in progress ([`TimeTrack::begin_step`]).
+    /// The free part S⁻¹ r₀ of the step in progress ([`TimeTrack::begin_step`]), and
+    /// v = a₂ z + ż of its start (read by [`TimeTrack::free_poses`]).
     y: Vec<c64>,
+    v: Vec<c64>,
     f_next: Vec<c64>,
     /// M and K (for the energy, the statics and the initial acceleration).
     m: Vec<f64>,
@@ -217,8 +221,9 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
                 pose,
                 cidx,
                 coef,
-                sinv_re: (0..n * n).map(|ji| sinv[(ji % n, ji / n)].re).collect(),
-                sinv_im: (0..n * n).map(|ji| sinv[(ji % n, ji / n)].im).collect(),
+                ld: n.next_multiple_of(4),
+                sinv_re: padded(&sinv, |v| v.re),
+                sinv_im: padded(&sinv, |v| v.im),
                 d_rail,
                 d_sleeper,
                 c: (0..n * n).map(|ij| c[(ij / n, ij % n)]).collect(),
@@ -226,13 +231,14 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
                 zd: zero.clone(),
                 zdd: zero.clone(),
                 y: zero.clone(),
+                v: zero.clone(),
                 f_next: zero,
                 m,
                 k,
             });
         }
         let gamma = 1.0 + cp * 2.0 / h;
-        let largest = blocks.iter().map(|b| b.n).max().unwrap_or(0);
+        let largest = blocks.iter().map(|b| b.ld).max().unwrap_or(0);
         Ok(TimeTrack {
             track,
             h,
@@ -399,6 +405,7 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
                     g += v * blk.d_rail[i];
                 }
                 blk.y[i] = v;
+                blk.v[i] = v;
                 g_re[i] = g.re;
                 g_im[i] = g.im;
             }
@@ -410,9 +417,9 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
                 g_re[nr + a] += g.re;
                 g_im[nr + a] += g.im;
             }
-            acc_re[..n].fill(0.0);
-            acc_im[..n].fill(0.0);
-            gaxpy(n, n, &blk.sinv_re, &blk.sinv_im, g_re, g_im, acc_re, acc_im);
+            acc_re[..blk.ld].fill(0.0);
+            acc_im[..blk.ld].fill(0.0);
+            gaxpy(blk.ld, n, &blk.sinv_re, &blk.sinv_im, g_re, g_im, acc_re, acc_im);
             for i in 0..n {
                 blk.y[i] = blk.y[i] * cg + c64::new(acc_re[i], acc_im[i]);
             }
@@ -486,6 +493,12 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
         for (rail, hs, load) in loads {
             self.add_load(*rail, hs, load, true);
         }
+        self.finish_step();
+    }
+
+    /// The end of a step once `f_next` holds the loads at t + h: z_{n+1} = y + S⁻¹ f_{n+1},
+    /// then ż, z̈ by Newmark.
+    fn finish_step(&mut self) {
         let h = self.h;
         let (a0, a1) = (4.0 / (h * h), 4.0 / h);
         let [f_re, f_im, acc_re, acc_im] = &mut self.scratch;
@@ -501,7 +514,7 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
                 acc_re[i] = y.re;
                 acc_im[i] = y.im;
             }
-            gaxpy(n, nr, &blk.sinv_re, &blk.sinv_im, f_re, f_im, acc_re, acc_im);
+            gaxpy(blk.ld, nr, &blk.sinv_re, &blk.sinv_im, f_re, f_im, acc_re, acc_im);
             for i in 0..n {
                 let acc = c64::new(acc_re[i], acc_im[i]);
                 let zdd = (acc - blk.z[i]) * a0 - blk.zd[i] * a1 - blk.zdd[i];
@@ -644,22 +657,407 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
     }
 }
 
-impl TBlock {
-    /// Entry (i, j) of S⁻¹.
-    fn sinv(&self, i: usize, j: usize) -> c64 {
-        c64::new(self.sinv_re[j * self.n + i], self.sinv_im[j * self.n + i])
+/// Lanes of the batched wheel passes ([`HeadSet`]): up to this many wheels of one rail at once.
+const LANES: usize = 4;
+
+/// The head shapes of a set of wheels for the batched passes of [`TimeTrack`] (the free
+/// response's pose, the pose, the loads): the wheels are grouped by rail, [`LANES`] to a group
+/// in their order, and a group's phases e^{iκ_m x} / √l_R are kept wave by wave with the
+/// lanes side by side (real and imaginary parts apart). A pass then reads each wave's shape
+/// coefficients and state once for the whole group, and the lanes' sums vectorise. Every lane
+/// takes the products and sums of the wheel-by-wheel functions ([`TimeTrack::free_pose`],
+/// [`TimeTrack::pose_at`], [`TimeTrack::end_step_at`], [`TimeTrack::correct_start`]) in their
+/// order, so the results are theirs to the bit (test `batched_passes_are_the_single_ones`).
+#[derive(Debug, Clone)]
+pub struct HeadSet {
+    /// Per wheel: its group and lane.
+    slots: Vec<(usize, usize)>,
+    groups: Vec<Group>,
+    /// Scratch of the phase table ([`TimeTrack::phases`]).
+    tab: Vec<c64>,
+}
+
+#[derive(Debug, Clone)]
+struct Group {
+    rail: usize,
+    /// The wheels of the used lanes, in lane order.
+    wheels: Vec<usize>,
+    /// Phase of wave m (block order, [`TimeTrack::head_shapes`]) in lane l at m LANES + l;
+    /// unused lanes stay zero.
+    re: Vec<f64>,
+    im: Vec<f64>,
+}
+
+impl HeadSet {
+    /// Number of wheels.
+    pub fn len(&self) -> usize {
+        self.slots.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.slots.is_empty()
     }
 }
 
-/// acc += A[:, ..cols] x for A column-major n × n given by its real and imaginary parts: one
-/// column at a time, so that every row keeps its own sum in the order of the columns (the
-/// row-by-row products' result) and the rows' updates vectorise. With AVX (checked at run
-/// time) four rows at a time: the same products and sums in the same order, lane by lane, so
+impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
+    /// A head set for wheels on the rails `rails` (0 = left, 1 = right; one entry per wheel),
+    /// their phases zero until [`TimeTrack::place`] sets them.
+    pub fn head_set(&self, rails: &[usize]) -> HeadSet {
+        let waves: usize = self.blocks.iter().map(|b| b.waves.len()).sum();
+        let mut groups: Vec<Group> = vec![];
+        let mut slots = Vec::with_capacity(rails.len());
+        for (w, &rail) in rails.iter().enumerate() {
+            let g = match groups.iter().rposition(|g| g.rail == rail) {
+                Some(g) if groups[g].wheels.len() < LANES => g,
+                _ => {
+                    groups.push(Group {
+                        rail,
+                        wheels: vec![],
+                        re: vec![0.0; waves * LANES],
+                        im: vec![0.0; waves * LANES],
+                    });
+                    groups.len() - 1
+                }
+            };
+            slots.push((g, groups[g].wheels.len()));
+            groups[g].wheels.push(w);
+        }
+        HeadSet {
+            slots,
+            groups,
+            tab: vec![],
+        }
+    }
+
+    /// Puts wheel `wheel` of the set at x: its phases, those of [`TimeTrack::head_shapes`].
+    pub fn place(&self, set: &mut HeadSet, wheel: usize, x: f64) {
+        let (g, lane) = set.slots[wheel];
+        let mut tab = std::mem::take(&mut set.tab);
+        self.phases(x, &mut tab);
+        let grp = &mut set.groups[g];
+        let mut m = 0;
+        for blk in &self.blocks {
+            for &ci in &blk.cidx {
+                grp.re[m * LANES + lane] = tab[ci].re;
+                grp.im[m * LANES + lane] = tab[ci].im;
+                m += 1;
+            }
+        }
+        set.tab = tab;
+    }
+
+    /// [`TimeTrack::free_pose`] of every wheel of the set: (pose, Hᵀ (a₂ z + ż)) per wheel.
+    pub fn free_poses(&self, set: &HeadSet, out: &mut [([f64; 6], [f64; 6])]) {
+        for grp in &set.groups {
+            let p = read(&self.blocks, grp, |b| &b.y);
+            let w = read(&self.blocks, grp, |b| &b.v);
+            for (l, &wh) in grp.wheels.iter().enumerate() {
+                out[wh] = (lane(&p, l), lane(&w, l));
+            }
+        }
+    }
+
+    /// [`TimeTrack::pose_at`] of every wheel of the set.
+    pub fn poses(&self, set: &HeadSet, out: &mut [[f64; 6]]) {
+        for grp in &set.groups {
+            let p = read(&self.blocks, grp, |b| &b.z);
+            for (l, &wh) in grp.wheels.iter().enumerate() {
+                out[wh] = lane(&p, l);
+            }
+        }
+    }
+
+    /// [`TimeTrack::correct_start`] for every wheel of the set (`delta` per wheel) in the
+    /// wheels' order; a wheel whose delta is zero is left out, as the model leaves it out.
+    pub fn correct_starts(&mut self, set: &HeadSet, delta: &[[f64; 6]]) {
+        self.add_loads(set, delta, false);
+    }
+
+    /// [`TimeTrack::end_step_at`] with the loads of the set's wheels (`loads` per wheel).
+    pub fn end_step_set(&mut self, set: &HeadSet, loads: &[[f64; 6]]) {
+        for blk in &mut self.blocks {
+            blk.f_next.iter_mut().for_each(|v| *v = c64::new(0.0, 0.0));
+        }
+        self.add_loads(set, loads, true);
+        self.finish_step();
+    }
+
+    /// [`TimeTrack::add_load`] of every wheel of the set, group by group (the groups of one
+    /// rail in the wheels' order; the rails' rows are apart), the lanes of a group added in
+    /// order. Without `into_next` (the start's correction) the wheels with a zero load are left
+    /// out.
+    fn add_loads(&mut self, set: &HeadSet, loads: &[[f64; 6]], into_next: bool) {
+        for grp in &set.groups {
+            let mut q = [[0.0; LANES]; 6];
+            let mut used = [false; LANES];
+            for (l, &wh) in grp.wheels.iter().enumerate() {
+                used[l] = into_next || loads[wh].iter().any(|v| *v != 0.0);
+                for k in 0..6 {
+                    q[k][l] = loads[wh][k];
+                }
+            }
+            if used.iter().any(|u| *u) {
+                add_group(&mut self.blocks, grp, &q, &used, into_next);
+            }
+        }
+    }
+}
+
+fn lane(v: &[[f64; LANES]; 6], l: usize) -> [f64; 6] {
+    std::array::from_fn(|k| v[k][l])
+}
+
+/// The group's poses from one block vector (chosen by `of`: z, y or v), lane by lane
+/// [`TimeTrack::pose_of`]'s sums.
+#[inline]
+fn read(blocks: &[TBlock], grp: &Group, of: impl Fn(&TBlock) -> &Vec<c64>) -> [[f64; LANES]; 6] {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the processor has AVX, checked just above.
+        return unsafe { read_avx(blocks, grp, of) };
+    }
+    read_body(blocks, grp, of)
+}
+
+/// [`read`] in AVX: the lanes of the group in one register; the same products and sums as
+/// [`read_body`] lane by lane (no fused multiply–add).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn read_avx(blocks: &[TBlock], grp: &Group, of: impl Fn(&TBlock) -> &Vec<c64>) -> [[f64; LANES]; 6] {
+    use std::arch::x86_64::*;
+    let rail = grp.rail;
+    let zero = _mm256_setzero_pd();
+    let mut out = [zero; 6];
+    let mut off = 0;
+    for blk in blocks {
+        let nb = blk.waves.len();
+        let v = &of(blk)[rail * nb..(rail + 1) * nb];
+        let coef = &blk.coef[rail][..nb];
+        let re = &grp.re[off * LANES..(off + nb) * LANES];
+        let im = &grp.im[off * LANES..(off + nb) * LANES];
+        let mut acc = [zero; 6];
+        for i in 0..nb {
+            let a = &coef[i];
+            let q = v[i];
+            // SAFETY: re and im hold nb · LANES values, read LANES at i · LANES.
+            let (pr, pi) = unsafe {
+                (
+                    _mm256_loadu_pd(re.as_ptr().add(i * LANES)),
+                    _mm256_loadu_pd(im.as_ptr().add(i * LANES)),
+                )
+            };
+            let (qr, qi) = (_mm256_set1_pd(q.re), _mm256_set1_pd(q.im));
+            let x = _mm256_sub_pd(_mm256_mul_pd(pr, qr), _mm256_mul_pd(pi, qi));
+            let y = _mm256_add_pd(_mm256_mul_pd(pr, qi), _mm256_mul_pd(pi, qr));
+            let c = |k: usize| _mm256_set1_pd(a[k]);
+            acc[0] = _mm256_add_pd(acc[0], _mm256_sub_pd(_mm256_mul_pd(c(0), x), _mm256_mul_pd(c(1), y)));
+            acc[1] = _mm256_add_pd(acc[1], _mm256_mul_pd(c(2), x));
+            acc[2] = _mm256_add_pd(acc[2], _mm256_mul_pd(c(3), x));
+            acc[3] = _mm256_add_pd(acc[3], _mm256_mul_pd(c(4), x));
+            acc[4] = _mm256_add_pd(acc[4], _mm256_mul_pd(c(6), y));
+            acc[5] = _mm256_sub_pd(acc[5], _mm256_mul_pd(c(5), y));
+        }
+        let w = _mm256_set1_pd(blk.weight);
+        for k in 0..6 {
+            out[k] = _mm256_add_pd(out[k], _mm256_mul_pd(w, acc[k]));
+        }
+        off += nb;
+    }
+    let mut res = [[0.0; LANES]; 6];
+    for k in 0..6 {
+        // SAFETY: res[k] holds LANES = 4 values.
+        unsafe { _mm256_storeu_pd(res[k].as_mut_ptr(), out[k]) };
+    }
+    res
+}
+
+/// [`read`] without AVX, and the definition of its sums: [`TimeTrack::pose_of`]'s, lane by
+/// lane.
+#[cfg_attr(target_arch = "x86_64", allow(dead_code))]
+fn read_body(blocks: &[TBlock], grp: &Group, of: impl Fn(&TBlock) -> &Vec<c64>) -> [[f64; LANES]; 6] {
+    let rail = grp.rail;
+    let mut out = [[0.0; LANES]; 6];
+    let mut off = 0;
+    for blk in blocks {
+        let nb = blk.waves.len();
+        let v = &of(blk)[rail * nb..(rail + 1) * nb];
+        let mut acc = [[0.0; LANES]; 6];
+        let phases = grp.re[off * LANES..(off + nb) * LANES]
+            .chunks_exact(LANES)
+            .zip(grp.im[off * LANES..(off + nb) * LANES].chunks_exact(LANES));
+        for ((a, q), (pr, pi)) in blk.coef[rail].iter().zip(v).zip(phases) {
+            for l in 0..LANES {
+                // ph q as c64's product, then accumulate().
+                let re = pr[l] * q.re - pi[l] * q.im;
+                let im = pr[l] * q.im + pi[l] * q.re;
+                acc[0][l] += a[0] * re - a[1] * im;
+                acc[1][l] += a[2] * re;
+                acc[2][l] += a[3] * re;
+                acc[3][l] += a[4] * re;
+                acc[4][l] += a[6] * im;
+                acc[5][l] -= a[5] * im;
+            }
+        }
+        for k in 0..6 {
+            for l in 0..LANES {
+                out[k][l] += blk.weight * acc[k][l];
+            }
+        }
+        off += nb;
+    }
+    out
+}
+
+/// Adds the group's loads `q` (component, lane) of the lanes `used` to every block, lane by
+/// lane [`TimeTrack::add_load`]'s products.
+#[inline]
+fn add_group(blocks: &mut [TBlock], grp: &Group, q: &[[f64; LANES]; 6], used: &[bool; LANES], into_next: bool) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the processor has AVX, checked just above.
+        unsafe { add_group_avx(blocks, grp, q, used, into_next) };
+        return;
+    }
+    add_group_body(blocks, grp, q, used, into_next);
+}
+
+/// [`add_group`] in AVX: the lanes' contributions in one register, the unused lanes' set to
+/// −0 (which leaves any sum as it is), then added to each row in the lanes' order; the same
+/// products and sums as [`add_group_body`] (no fused multiply–add).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn add_group_avx(
+    blocks: &mut [TBlock],
+    grp: &Group,
+    q: &[[f64; LANES]; 6],
+    used: &[bool; LANES],
+    into_next: bool,
+) {
+    use std::arch::x86_64::*;
+    let rail = grp.rail;
+    // SAFETY (the loads and stores below): every array read or written holds LANES = 4 values.
+    let [qx, qy, qz, mx, my, mz] = q.map(|c| unsafe { _mm256_loadu_pd(c.as_ptr()) });
+    let mask = used.map(|u| if u { f64::from_bits(u64::MAX) } else { 0.0 });
+    let mask = unsafe { _mm256_loadu_pd(mask.as_ptr()) };
+    let neg = _mm256_set1_pd(-0.0);
+    let mut off = 0;
+    for blk in blocks {
+        let nb = blk.waves.len();
+        let rows = rail * nb..(rail + 1) * nb;
+        let target = if into_next {
+            &mut blk.f_next[rows]
+        } else {
+            &mut blk.zdd[rows]
+        };
+        let coef = &blk.coef[rail][..nb];
+        let re = &grp.re[off * LANES..(off + nb) * LANES];
+        let im = &grp.im[off * LANES..(off + nb) * LANES];
+        for (i, t) in target.iter_mut().enumerate() {
+            let a = &coef[i];
+            let c = |k: usize| _mm256_set1_pd(a[k]);
+            // SAFETY: re and im hold nb · LANES values, read LANES at i · LANES.
+            let (pr, pi) = unsafe {
+                (
+                    _mm256_loadu_pd(re.as_ptr().add(i * LANES)),
+                    _mm256_loadu_pd(im.as_ptr().add(i * LANES)),
+                )
+            };
+            let g_re = _mm256_add_pd(
+                _mm256_add_pd(
+                    _mm256_add_pd(_mm256_mul_pd(c(0), qx), _mm256_mul_pd(c(2), qy)),
+                    _mm256_mul_pd(c(3), qz),
+                ),
+                _mm256_mul_pd(c(4), mx),
+            );
+            let g_im = _mm256_sub_pd(
+                _mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(-a[1]), qx), _mm256_mul_pd(c(6), my)),
+                _mm256_mul_pd(c(5), mz),
+            );
+            let p_im = _mm256_xor_pd(pi, neg);
+            let cr = _mm256_sub_pd(_mm256_mul_pd(pr, g_re), _mm256_mul_pd(p_im, g_im));
+            let ci = _mm256_add_pd(_mm256_mul_pd(pr, g_im), _mm256_mul_pd(p_im, g_re));
+            let (cr, ci) = (_mm256_blendv_pd(neg, cr, mask), _mm256_blendv_pd(neg, ci, mask));
+            // The lanes as (re, im) pairs: lanes 0, 2 in `even`, 1, 3 in `odd`.
+            let even = _mm256_unpacklo_pd(cr, ci);
+            let odd = _mm256_unpackhi_pd(cr, ci);
+            let tp = (t as *mut c64).cast::<f64>();
+            // SAFETY: c64 is two f64 (re, im) side by side.
+            unsafe {
+                let mut v = _mm_loadu_pd(tp);
+                v = _mm_add_pd(v, _mm256_castpd256_pd128(even));
+                v = _mm_add_pd(v, _mm256_castpd256_pd128(odd));
+                v = _mm_add_pd(v, _mm256_extractf128_pd::<1>(even));
+                v = _mm_add_pd(v, _mm256_extractf128_pd::<1>(odd));
+                _mm_storeu_pd(tp, v);
+            }
+        }
+        off += nb;
+    }
+}
+
+/// [`add_group`] without AVX, and the definition of its sums: [`TimeTrack::add_load`]'s, lane
+/// by lane, the lanes added in order.
+#[cfg_attr(target_arch = "x86_64", allow(dead_code))]
+fn add_group_body(blocks: &mut [TBlock], grp: &Group, q: &[[f64; LANES]; 6], used: &[bool; LANES], into_next: bool) {
+    let rail = grp.rail;
+    let [qx, qy, qz, mx, my, mz] = q;
+    let mut off = 0;
+    for blk in blocks {
+        let nb = blk.waves.len();
+        let rows = rail * nb..(rail + 1) * nb;
+        let target = if into_next {
+            &mut blk.f_next[rows]
+        } else {
+            &mut blk.zdd[rows]
+        };
+        let phases = grp.re[off * LANES..(off + nb) * LANES]
+            .chunks_exact(LANES)
+            .zip(grp.im[off * LANES..(off + nb) * LANES].chunks_exact(LANES));
+        for ((t, a), (pr, pi)) in target.iter_mut().zip(&blk.coef[rail]).zip(phases) {
+            for l in 0..LANES {
+                if used[l] {
+                    let g_re = a[0] * qx[l] + a[2] * qy[l] + a[3] * qz[l] + a[4] * mx[l];
+                    let g_im = -a[1] * qx[l] + a[6] * my[l] - a[5] * mz[l];
+                    // conj(ph) g, as c64's product.
+                    let (p_re, p_im) = (pr[l], -pi[l]);
+                    t.re += p_re * g_re - p_im * g_im;
+                    t.im += p_re * g_im + p_im * g_re;
+                }
+            }
+        }
+        off += nb;
+    }
+}
+
+impl TBlock {
+    /// Entry (i, j) of S⁻¹.
+    fn sinv(&self, i: usize, j: usize) -> c64 {
+        c64::new(self.sinv_re[j * self.ld + i], self.sinv_im[j * self.ld + i])
+    }
+}
+
+/// S⁻¹ of a block column-major, one part (`part`: real or imaginary), each column padded
+/// with zeros to n rounded up to a multiple of 4.
+fn padded(m: &Mat<c64>, part: impl Fn(c64) -> f64) -> Vec<f64> {
+    let n = m.nrows();
+    let ld = n.next_multiple_of(4);
+    (0..ld * m.ncols())
+        .map(|ji| {
+            let (i, j) = (ji % ld, ji / ld);
+            if i < n { part(m[(i, j)]) } else { 0.0 }
+        })
+        .collect()
+}
+
+/// acc += A[:, ..cols] x for A column-major with `ld` rows (a multiple of 4) given by its real
+/// and imaginary parts: every row keeps its own sum in the order of the columns (the
+/// row-by-row products' result). With AVX (checked at run time) eight rows at a time in
+/// registers over all columns: the same products and sums in the same order, lane by lane, so
 /// the same result to the bit (no fused multiply–add).
 #[inline]
 #[allow(clippy::too_many_arguments)]
 fn gaxpy(
-    n: usize,
+    ld: usize,
     cols: usize,
     a_re: &[f64],
     a_im: &[f64],
@@ -668,21 +1066,24 @@ fn gaxpy(
     acc_re: &mut [f64],
     acc_im: &mut [f64],
 ) {
+    assert!(ld.is_multiple_of(4) && a_re.len() >= ld * cols && a_im.len() >= ld * cols);
+    assert!(x_re.len() >= cols && x_im.len() >= cols && acc_re.len() >= ld && acc_im.len() >= ld);
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx") {
-        // SAFETY: the processor has AVX, checked just above.
-        unsafe { gaxpy_avx(n, cols, a_re, a_im, x_re, x_im, acc_re, acc_im) };
+        // SAFETY: the processor has AVX, checked just above; the lengths, just above.
+        unsafe { gaxpy_avx(ld, cols, a_re, a_im, x_re, x_im, acc_re, acc_im) };
         return;
     }
-    gaxpy_body(n, cols, a_re, a_im, x_re, x_im, acc_re, acc_im);
+    gaxpy_body(ld, cols, a_re, a_im, x_re, x_im, acc_re, acc_im);
 }
 
-/// [`gaxpy`] compiled for AVX.
+/// [`gaxpy`] in AVX. The caller checks the lengths: `a_*` ≥ ld · cols, `x_*` ≥ cols,
+/// `acc_*` ≥ ld, ld a multiple of 4.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
 #[allow(clippy::too_many_arguments)]
 unsafe fn gaxpy_avx(
-    n: usize,
+    ld: usize,
     cols: usize,
     a_re: &[f64],
     a_im: &[f64],
@@ -691,13 +1092,54 @@ unsafe fn gaxpy_avx(
     acc_re: &mut [f64],
     acc_im: &mut [f64],
 ) {
-    gaxpy_body(n, cols, a_re, a_im, x_re, x_im, acc_re, acc_im);
+    use std::arch::x86_64::*;
+    let (ar, ai) = (a_re.as_ptr(), a_im.as_ptr());
+    let (cr, ci) = (acc_re.as_mut_ptr(), acc_im.as_mut_ptr());
+    let mut r = 0;
+    // SAFETY (all loads and stores): rows r .. r + 8 (or + 4) < ld of columns j < cols.
+    while r + 8 <= ld {
+        unsafe {
+            let (mut s0, mut t0) = (_mm256_loadu_pd(cr.add(r)), _mm256_loadu_pd(ci.add(r)));
+            let (mut s1, mut t1) = (_mm256_loadu_pd(cr.add(r + 4)), _mm256_loadu_pd(ci.add(r + 4)));
+            for j in 0..cols {
+                let (xr, xi) = (_mm256_set1_pd(x_re[j]), _mm256_set1_pd(x_im[j]));
+                let k = j * ld + r;
+                let (p0, q0) = (_mm256_loadu_pd(ar.add(k)), _mm256_loadu_pd(ai.add(k)));
+                let (p1, q1) = (_mm256_loadu_pd(ar.add(k + 4)), _mm256_loadu_pd(ai.add(k + 4)));
+                s0 = _mm256_add_pd(s0, _mm256_sub_pd(_mm256_mul_pd(p0, xr), _mm256_mul_pd(q0, xi)));
+                t0 = _mm256_add_pd(t0, _mm256_add_pd(_mm256_mul_pd(p0, xi), _mm256_mul_pd(q0, xr)));
+                s1 = _mm256_add_pd(s1, _mm256_sub_pd(_mm256_mul_pd(p1, xr), _mm256_mul_pd(q1, xi)));
+                t1 = _mm256_add_pd(t1, _mm256_add_pd(_mm256_mul_pd(p1, xi), _mm256_mul_pd(q1, xr)));
+            }
+            _mm256_storeu_pd(cr.add(r), s0);
+            _mm256_storeu_pd(ci.add(r), t0);
+            _mm256_storeu_pd(cr.add(r + 4), s1);
+            _mm256_storeu_pd(ci.add(r + 4), t1);
+        }
+        r += 8;
+    }
+    if r < ld {
+        unsafe {
+            let (mut s0, mut t0) = (_mm256_loadu_pd(cr.add(r)), _mm256_loadu_pd(ci.add(r)));
+            for j in 0..cols {
+                let (xr, xi) = (_mm256_set1_pd(x_re[j]), _mm256_set1_pd(x_im[j]));
+                let k = j * ld + r;
+                let (p0, q0) = (_mm256_loadu_pd(ar.add(k)), _mm256_loadu_pd(ai.add(k)));
+                s0 = _mm256_add_pd(s0, _mm256_sub_pd(_mm256_mul_pd(p0, xr), _mm256_mul_pd(q0, xi)));
+                t0 = _mm256_add_pd(t0, _mm256_add_pd(_mm256_mul_pd(p0, xi), _mm256_mul_pd(q0, xr)));
+            }
+            _mm256_storeu_pd(cr.add(r), s0);
+            _mm256_storeu_pd(ci.add(r), t0);
+        }
+    }
 }
 
-#[inline(always)]
+/// [`gaxpy`] without AVX, and the definition of its sums: one column at a time, each row's
+/// sum in the columns' order.
+#[cfg_attr(target_arch = "x86_64", allow(dead_code))]
 #[allow(clippy::too_many_arguments)]
 fn gaxpy_body(
-    n: usize,
+    ld: usize,
     cols: usize,
     a_re: &[f64],
     a_im: &[f64],
@@ -706,10 +1148,10 @@ fn gaxpy_body(
     acc_re: &mut [f64],
     acc_im: &mut [f64],
 ) {
-    let (acc_re, acc_im) = (&mut acc_re[..n], &mut acc_im[..n]);
+    let (acc_re, acc_im) = (&mut acc_re[..ld], &mut acc_im[..ld]);
     for ((cr, ci), (xr, xi)) in a_re
-        .chunks_exact(n)
-        .zip(a_im.chunks_exact(n))
+        .chunks_exact(ld)
+        .zip(a_im.chunks_exact(ld))
         .zip(x_re.iter().zip(x_im))
         .take(cols)
     {

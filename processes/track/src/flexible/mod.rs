@@ -17,7 +17,7 @@ pub mod ring;
 
 pub use equivalent::{Equivalent, RigidEquivalent};
 pub use error::FlexibleError;
-pub use integrate::{HeadLoad, TimeTrack, WheelLoad};
+pub use integrate::{HeadLoad, HeadSet, TimeTrack, WheelLoad};
 pub use model::{FlexibleConfig, FlexibleTrack};
 pub use params::TrackParams;
 pub use ring::{At, Loading, RingTrack, StaticResponse};

@@ -78,13 +78,12 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::sync::{Arc, Mutex, OnceLock};
 
-use faer::c64;
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use railcosim_shared::frames::v3;
 use railcosim_shared::output::Table;
 use railcosim_shared::{ContactResult, ModelError, RailState, TrackModel};
 
-use super::integrate::{HeadLoad, TimeTrack};
+use super::integrate::{HeadLoad, HeadSet, TimeTrack};
 use super::params::TrackParams;
 use super::ring::RingTrack;
 use crate::error::TrackError;
@@ -167,8 +166,6 @@ struct Wheel {
     /// The load the last step ended with (at the wheel's present position).
     used: Vector6<f64>,
     prev: Option<Previous>,
-    /// Head shapes at the present position ([`TimeTrack::head_shapes`]).
-    hs: Vec<c64>,
 }
 
 /// The flexible track of a run.
@@ -183,8 +180,9 @@ pub struct FlexibleTrack {
     /// Step compliance per rail over the bay, TABLE_POINTS + 1 points (the last = the first).
     compliance: [Vec<Matrix6<f64>>; 2],
     wheels: Vec<Wheel>,
-    /// Scratch of the phase tables ([`TimeTrack::head_shapes`]), kept between steps.
-    tab: Vec<c64>,
+    /// The wheels' head shapes at their present positions, for the batched passes
+    /// ([`HeadSet`]: each wave's shape and state read once for all wheels of a rail).
+    heads: HeadSet,
     tared: bool,
     /// The head loads of the settle phase's last exchange: the tare's loads.
     settle_loads: Option<Vec<Vector6<f64>>>,
@@ -266,8 +264,6 @@ impl FlexibleTrack {
         let mut wheels = vec![];
         for &x0 in wheelset_x {
             for rail in 0..2 {
-                let (mut tab, mut hs) = (vec![], vec![]);
-                time.head_shapes(x0, &mut tab, &mut hs);
                 wheels.push(Wheel {
                     rail,
                     x0,
@@ -276,9 +272,13 @@ impl FlexibleTrack {
                     offset: Vector6::zeros(),
                     used: Vector6::zeros(),
                     prev: None,
-                    hs,
                 });
             }
+        }
+        let rails: Vec<usize> = wheels.iter().map(|w| w.rail).collect();
+        let mut heads = time.head_set(&rails);
+        for (i, w) in wheels.iter().enumerate() {
+            time.place(&mut heads, i, w.x0);
         }
         let mut columns = vec!["t".to_string()];
         for i in 0..wheels.len() {
@@ -295,7 +295,7 @@ impl FlexibleTrack {
             contact_load: 56e3,
             compliance,
             wheels,
-            tab: vec![],
+            heads,
             tared: false,
             settle_loads: None,
             step: 0,
@@ -424,12 +424,13 @@ impl TrackModel for FlexibleTrack {
         }
         // Loads that differ from those the state was computed with (at step 0: a disturbed
         // start against the tare) start the step from the corrected state.
-        for (w, q) in self.wheels.iter().zip(&q_now) {
-            let delta: [f64; 6] = std::array::from_fn(|k| q[k] - w.used[k]);
-            if delta.iter().any(|v| *v != 0.0) {
-                self.time.correct_start(w.rail, &w.hs, &delta);
-            }
-        }
+        let delta: Vec<[f64; 6]> = self
+            .wheels
+            .iter()
+            .zip(&q_now)
+            .map(|(w, q)| std::array::from_fn(|k| q[k] - w.used[k]))
+            .collect();
+        self.time.correct_starts(&self.heads, &delta);
         // The contacts' linearisations and the wheels' reconstructed motion over the step.
         let mut lins = Vec::with_capacity(nw);
         for (i, c) in contacts.iter().enumerate().take(nw) {
@@ -462,16 +463,17 @@ impl TrackModel for FlexibleTrack {
         }
         // The step: the free response, the loads at t_{n+1} with the track's response, the rest.
         self.time.begin_step();
-        let mut loads: Vec<[f64; 6]> = Vec::with_capacity(nw);
-        let mut tab = std::mem::take(&mut self.tab);
-        let mut frees = Vec::with_capacity(nw);
         for i in 0..nw {
             let x1 = self.x_at(i, n + 1);
+            self.time.place(&mut self.heads, i, x1);
+        }
+        let mut frees = vec![([0.0; 6], [0.0; 6]); nw];
+        self.time.free_poses(&self.heads, &mut frees);
+        let mut loads: Vec<[f64; 6]> = Vec::with_capacity(nw);
+        for (i, (pf, hz)) in frees.iter().enumerate() {
+            let x1 = self.x_at(i, n + 1);
             let rail = self.wheels[i].rail;
-            let mut hs = std::mem::take(&mut self.wheels[i].hs);
-            self.time.head_shapes(x1, &mut tab, &mut hs);
-            let (pf, hz) = self.time.free_pose(rail, &hs);
-            let (pf, hz) = (Vector6::from_column_slice(&pf), Vector6::from_column_slice(&hz));
+            let (pf, hz) = (Vector6::from_column_slice(pf), Vector6::from_column_slice(hz));
             let (k6, c6, v_wheel) = &lins[i];
             let c = &contacts[i];
             let t = t_matrix(&arms[i]);
@@ -494,23 +496,14 @@ impl TrackModel for FlexibleTrack {
             let rhs = q0 + kt * (pf - w.pose) + ct * (pf * a2 - hz - w.rate);
             let q = a.lu().solve(&rhs).unwrap_or(q0);
             loads.push(std::array::from_fn(|k| q[k]));
-            frees.push(hz);
-            self.wheels[i].hs = hs;
             self.wheels[i].used = q;
         }
-        self.tab = tab;
-        let at: Vec<(usize, &[c64], [f64; 6])> = self
-            .wheels
-            .iter()
-            .zip(&loads)
-            .map(|(w, q)| (w.rail, w.hs.as_slice(), *q))
-            .collect();
-        self.time.end_step_at(&at);
-        for (i, hz) in frees.iter().enumerate() {
-            let w = &self.wheels[i];
-            let p = Vector6::from_column_slice(&self.time.pose_at(w.rail, &w.hs));
-            let w = &mut self.wheels[i];
-            w.rate = p * a2 - hz;
+        self.time.end_step_set(&self.heads, &loads);
+        let mut poses = vec![[0.0; 6]; nw];
+        self.time.poses(&self.heads, &mut poses);
+        for ((w, p), (_, hz)) in self.wheels.iter_mut().zip(&poses).zip(&frees) {
+            let p = Vector6::from_column_slice(p);
+            w.rate = p * a2 - Vector6::from_column_slice(hz);
             w.pose = p;
         }
         if self

@@ -4,6 +4,7 @@
 use super::equivalent::RigidEquivalent;
 use super::*;
 use crate::rail_modes::{ModesParams, RailModes, SectionModel};
+use faer::c64;
 use std::collections::HashMap;
 use std::sync::{Mutex, OnceLock};
 
@@ -402,4 +403,78 @@ fn one_product_step_is_the_two_product_step() {
         assert!(worst < 1e-9, "damped {damped}: the steps part by {worst} (mm, 0.1 m/s)");
         assert!((ef / er - 1.0).abs() < 1e-9, "damped {damped}: energy {ef} vs {er}");
     }
+}
+
+/// The batched wheel passes ([`HeadSet`]: free poses, start corrections, the step's loads,
+/// poses) are the wheel-by-wheel ones to the bit: two rings integrated side by side for 200
+/// steps under nine moving wheels (six on the left rail: two groups; three on the right: a
+/// group with an unused lane), some wheels' start corrections zero.
+#[test]
+fn batched_passes_are_the_single_ones() {
+    let t = track(16, 3000.0);
+    let mut single = TimeTrack::new(&t, 1e-4, true).unwrap();
+    let mut batched = TimeTrack::new(&t, 1e-4, true).unwrap();
+    for tt in [&mut single, &mut batched] {
+        tt.kick_sleeper(2, 2, 0.01);
+    }
+    let rails = [0, 1, 0, 1, 0, 0, 0, 0, 1];
+    let nw = rails.len();
+    let x_at = |i: usize, n: usize| 0.37 * i as f64 + 55.6 * n as f64 * 1e-4;
+    let mut set = batched.head_set(&rails);
+    assert_eq!(set.len(), nw);
+    let mut tab = vec![];
+    let mut hs: Vec<Vec<c64>> = vec![vec![]; nw];
+    for i in 0..nw {
+        single.head_shapes(x_at(i, 0), &mut tab, &mut hs[i]);
+        batched.place(&mut set, i, x_at(i, 0));
+    }
+    let mut moved = 0.0f64;
+    for n in 0..200 {
+        let s = (n as f64 * 0.07).sin();
+        let delta: Vec<[f64; 6]> = (0..nw)
+            .map(|i| {
+                if (i + n) % 3 == 0 {
+                    [0.0; 6]
+                } else {
+                    [10.0 * s, 100.0 * s, -200.0 + i as f64, 1.0, -0.5 * s, 0.2]
+                }
+            })
+            .collect();
+        for (i, d) in delta.iter().enumerate() {
+            if d.iter().any(|v| *v != 0.0) {
+                single.correct_start(rails[i], &hs[i], d);
+            }
+        }
+        batched.correct_starts(&set, &delta);
+        single.begin_step();
+        batched.begin_step();
+        for i in 0..nw {
+            single.head_shapes(x_at(i, n + 1), &mut tab, &mut hs[i]);
+            batched.place(&mut set, i, x_at(i, n + 1));
+        }
+        let mut frees = vec![([0.0; 6], [0.0; 6]); nw];
+        batched.free_poses(&set, &mut frees);
+        for i in 0..nw {
+            assert_eq!(
+                single.free_pose(rails[i], &hs[i]),
+                frees[i],
+                "step {n}, wheel {i}: free pose"
+            );
+        }
+        let loads: Vec<[f64; 6]> = (0..nw)
+            .map(|i| [1e3 * s, 2e4 * s + i as f64, -80e3, 500.0, 20.0 * s, -30.0])
+            .collect();
+        let at: Vec<(usize, &[c64], [f64; 6])> = (0..nw).map(|i| (rails[i], hs[i].as_slice(), loads[i])).collect();
+        single.end_step_at(&at);
+        batched.end_step_set(&set, &loads);
+        let mut poses = vec![[0.0; 6]; nw];
+        batched.poses(&set, &mut poses);
+        for i in 0..nw {
+            let p = single.pose_at(rails[i], &hs[i]);
+            assert_eq!(p, poses[i], "step {n}, wheel {i}: pose");
+            moved = moved.max(p[2].abs());
+        }
+    }
+    assert!(moved > 1e-4, "the loads did not move the rails: {moved} m");
+    assert_eq!(single.energy(), batched.energy());
 }
