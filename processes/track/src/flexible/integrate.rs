@@ -117,6 +117,8 @@ pub struct TimeTrack<R: Deref<Target = RingTrack>> {
     scratch: [Vec<f64>; 4],
     /// Highest |c| of the rail waves.
     cmax: usize,
+    /// The blocks' phase-table indices (`TBlock::cidx`) one after the other.
+    cidx: Vec<usize>,
 }
 
 impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
@@ -239,6 +241,7 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
         }
         let gamma = 1.0 + cp * 2.0 / h;
         let largest = blocks.iter().map(|b| b.ld).max().unwrap_or(0);
+        let cidx = blocks.iter().flat_map(|b| b.cidx.iter().copied()).collect();
         Ok(TimeTrack {
             track,
             h,
@@ -248,6 +251,7 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
             beta: cp * 4.0 / (h * h) / gamma,
             scratch: std::array::from_fn(|_| vec![0.0; largest]),
             cmax,
+            cidx,
         })
     }
 
@@ -396,22 +400,27 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
         for blk in &mut self.blocks {
             let n = blk.n;
             let nr = n - 6;
-            // y holds v = a₂ z + ż until the product is done.
-            for i in 0..n {
-                let v = blk.z[i] * a2 + blk.zd[i];
-                let u = blk.z[i] * a0 + blk.zd[i] * a1 + blk.zdd[i];
-                let mut g = (u - v * beta) * blk.m[i];
-                if i < nr {
-                    g += v * blk.d_rail[i];
+            // v = a₂ z + ż, g = M (u − β v) + D v / γ (the rails' D diagonal, the sleeper's
+            // 6 × 6 below).
+            let (g_re, g_im) = (&mut g_re[..n], &mut g_im[..n]);
+            let rows = (blk.z.iter().zip(&blk.zd).zip(&blk.zdd))
+                .zip(blk.m.iter().zip(blk.v.iter_mut()))
+                .zip(g_re.iter_mut().zip(g_im.iter_mut()));
+            let d = blk.d_rail.iter().map(Some).chain(std::iter::repeat(None));
+            for (((((z, zd), zdd), (m, vo)), (gr, gi)), d) in rows.zip(d) {
+                let v = *z * a2 + *zd;
+                let u = *z * a0 + *zd * a1 + *zdd;
+                let mut g = (u - v * beta) * *m;
+                if let Some(d) = d {
+                    g += v * *d;
                 }
-                blk.y[i] = v;
-                blk.v[i] = v;
-                g_re[i] = g.re;
-                g_im[i] = g.im;
+                *vo = v;
+                *gr = g.re;
+                *gi = g.im;
             }
             for (a, row) in blk.d_sleeper.iter().enumerate() {
                 let mut g = c64::new(0.0, 0.0);
-                for (d, v) in row.iter().zip(&blk.y[nr..n]) {
+                for (d, v) in row.iter().zip(&blk.v[nr..n]) {
                     g += *v * *d;
                 }
                 g_re[nr + a] += g.re;
@@ -420,8 +429,8 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
             acc_re[..blk.ld].fill(0.0);
             acc_im[..blk.ld].fill(0.0);
             gaxpy(blk.ld, n, &blk.sinv_re, &blk.sinv_im, g_re, g_im, acc_re, acc_im);
-            for i in 0..n {
-                blk.y[i] = blk.y[i] * cg + c64::new(acc_re[i], acc_im[i]);
+            for ((y, v), (ar, ai)) in blk.y.iter_mut().zip(&blk.v).zip(acc_re.iter().zip(acc_im.iter())) {
+                *y = *v * cg + c64::new(*ar, *ai);
             }
         }
     }
@@ -506,21 +515,23 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
             let n = blk.n;
             let nr = 2 * blk.waves.len();
             // f_next lives on the rail rows only: the first nr columns of S⁻¹.
-            for (i, f) in blk.f_next[..nr].iter().enumerate() {
-                f_re[i] = f.re;
-                f_im[i] = f.im;
+            for ((f, r), i) in blk.f_next[..nr].iter().zip(f_re.iter_mut()).zip(f_im.iter_mut()) {
+                *r = f.re;
+                *i = f.im;
             }
-            for (i, y) in blk.y.iter().enumerate() {
-                acc_re[i] = y.re;
-                acc_im[i] = y.im;
+            for ((y, r), i) in blk.y.iter().zip(acc_re.iter_mut()).zip(acc_im.iter_mut()) {
+                *r = y.re;
+                *i = y.im;
             }
             gaxpy(blk.ld, nr, &blk.sinv_re, &blk.sinv_im, f_re, f_im, acc_re, acc_im);
-            for i in 0..n {
-                let acc = c64::new(acc_re[i], acc_im[i]);
-                let zdd = (acc - blk.z[i]) * a0 - blk.zd[i] * a1 - blk.zdd[i];
-                blk.zd[i] += (blk.zdd[i] + zdd) * (h / 2.0);
-                blk.zdd[i] = zdd;
-                blk.z[i] = acc;
+            let rows = (blk.z.iter_mut().zip(blk.zd.iter_mut()).zip(blk.zdd.iter_mut()))
+                .zip(acc_re[..n].iter().zip(&acc_im[..n]));
+            for (((z, zd), zdd), (ar, ai)) in rows {
+                let acc = c64::new(*ar, *ai);
+                let znew = (acc - *z) * a0 - *zd * a1 - *zdd;
+                *zd += (*zdd + znew) * (h / 2.0);
+                *zdd = znew;
+                *z = acc;
             }
         }
         self.t += self.h;
@@ -735,13 +746,11 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
         let mut tab = std::mem::take(&mut set.tab);
         self.phases(x, &mut tab);
         let grp = &mut set.groups[g];
-        let mut m = 0;
-        for blk in &self.blocks {
-            for &ci in &blk.cidx {
-                grp.re[m * LANES + lane] = tab[ci].re;
-                grp.im[m * LANES + lane] = tab[ci].im;
-                m += 1;
-            }
+        let slots = grp.re.chunks_exact_mut(LANES).zip(grp.im.chunks_exact_mut(LANES));
+        for (&ci, (re, im)) in self.cidx.iter().zip(slots) {
+            let p = tab[ci];
+            re[lane] = p.re;
+            im[lane] = p.im;
         }
         set.tab = tab;
     }
