@@ -9,7 +9,7 @@ use railcosim_shared::{ContactResult, MAX_PATCHES, Patch, RailState, RunConfig, 
 use railcosim_track::config::TrackConfig;
 use serde_json::json;
 
-/// `railcosim bench track [--sleepers N] [--steps N] [--json]`
+/// `railcosim bench track [--sleepers N] [--steps N] [--evict-mib N] [--json]`
 #[derive(Debug, Args)]
 pub struct BenchTrackArgs {
     /// Sleepers on the ring (64 or 128: the ring must hold the coach)
@@ -21,6 +21,10 @@ pub struct BenchTrackArgs {
     /// Macro step, s
     #[arg(long, default_value_t = 1e-4)]
     pub step: f64,
+    /// Between the timed steps, write over a buffer of this many MiB (outside the timing): the
+    /// track's caches cold as in a run, where other processes run between its steps (0: hot)
+    #[arg(long, default_value_t = 0)]
+    pub evict_mib: usize,
     /// Print the results as JSON on stdout instead of the summary
     #[arg(long)]
     pub json: bool,
@@ -37,6 +41,10 @@ pub fn bench_track(a: &BenchTrackArgs) -> anyhow::Result<()> {
     if !(10..=1_000_000).contains(&a.steps) {
         bail!("--steps {} is out of range (expected 10 to 1e6)", a.steps);
     }
+    if a.evict_mib > 1024 {
+        bail!("--evict-mib {} is out of range (expected 0 to 1024)", a.evict_mib);
+    }
+    let mut evict = vec![0u8; a.evict_mib << 20];
     let text = format!(
         "[run]\nstep = {}\n[vehicle]\nmodel = \"coach\"\nspeed = {}\n[track]\nmodel = \"flexible\"\nsleepers = {}\n",
         a.step,
@@ -81,6 +89,11 @@ pub fn bench_track(a: &BenchTrackArgs) -> anyhow::Result<()> {
         }
         track.advance(n as u64, &contacts).map_err(|e| anyhow::anyhow!("{e}"))?;
         times.push(start.elapsed().as_secs_f64() * 1e6);
+        if !evict.is_empty() {
+            let v = (n % 251) as u8;
+            evict.iter_mut().step_by(64).for_each(|b| *b = b.wrapping_add(v));
+            std::hint::black_box(&mut evict);
+        }
     }
     let mut sorted = times.clone();
     sorted.sort_by(|a, b| a.total_cmp(b));
@@ -88,6 +101,7 @@ pub fn bench_track(a: &BenchTrackArgs) -> anyhow::Result<()> {
     let out = json!({
         "sleepers": a.sleepers,
         "steps": a.steps,
+        "evict_mib": a.evict_mib,
         "step_s": a.step,
         "max_freq_hz": flex.max_freq,
         "rail_coordinates_per_rail": ring.rail_coordinates(),
@@ -111,12 +125,17 @@ pub fn bench_track(a: &BenchTrackArgs) -> anyhow::Result<()> {
         setup.as_secs_f64()
     );
     println!(
-        "  one macro step with {} moving wheels: p50 {:.0} µs, p90 {:.0} µs, p99 {:.0} µs ({} steps)",
+        "  one macro step with {} moving wheels: p50 {:.0} µs, p90 {:.0} µs, p99 {:.0} µs ({} steps{})",
         layout.wheels,
         q(0.5),
         q(0.9),
         q(0.99),
-        a.steps
+        a.steps,
+        if a.evict_mib > 0 {
+            format!(", {} MiB written over between steps", a.evict_mib)
+        } else {
+            String::new()
+        }
     );
     Ok(())
 }
