@@ -30,13 +30,17 @@
 //! one product by S⁻¹ per block for the free part and one by its rail columns for the loads
 //! at t + h (z_{n+1} = y + S⁻¹ f_{n+1}). Exact algebra: the two forms differ by round-off
 //! (test `one_product_step_is_the_two_product_step`). S⁻¹ is kept column-major with its real
-//! and imaginary parts apart, and the products run down its columns (each row's sum in the
-//! columns' order, as row by row), which the compiler vectorises (with AVX where the processor
-//! has it, checked at run time).
+//! and imaginary parts apart, its columns padded with zero rows to a multiple of 4, and the
+//! products run down its columns (each row's sum in the columns' order, as row by row), eight
+//! rows' sums in registers at a time (with AVX where the processor has it, checked at run
+//! time).
 //!
 //! Wheels move along the ring (x = x₀ + v t, any x, wrapped by the periodicity): a force F on
 //! rail r's head at x enters every mode as ψ̄ · R_rᵀ F e^{−iκx}/√l_R; the head's displacement and
-//! velocity under the wheel are the modal sums at x.
+//! velocity under the wheel are the modal sums at x. For a set of wheels ([`HeadSet`]) these
+//! sums and loads are taken four wheels of a rail at a time, each wave's coefficients and state
+//! read once for the four, with the single wheel's products and sums lane by lane (the same
+//! results to the bit).
 
 use std::ops::Deref;
 
