@@ -7,7 +7,9 @@
 //! 49.5 µm into the rails (≈ 56 kN on the centred wheel), both wheels solved every step; the
 //! time of each `solve` call (what the run's hop table calls contact compute) is printed as
 //! median and 90th percentile. A = 0.5 mm by default stays on the tread (one or two patches),
-//! A = 7 mm reaches the flange. `REPS=k` repeats the sequence k times (for `perf record`).
+//! A = 7 mm reaches the flange. `REPS=k` repeats the sequence k times (for `perf record`);
+//! `DUMP=FILE` writes every solve's force and moment (full precision) to FILE, to compare two
+//! builds; `COLD=1` solves every step with a fresh model (no warm start: the reference).
 use railcosim_contact::geometry::WheelsetGeometry;
 use railcosim_contact::wheel_rail::{PatchModel, WheelRailContact, WheelRailSettings};
 use railcosim_shared::{ContactModel, RailState, WheelState};
@@ -47,15 +49,34 @@ fn main() -> anyhow::Result<()> {
     let mut times = Vec::new();
     let mut patches = [0usize; 3];
     let mut iterations = Vec::new();
+    let cold = std::env::var("COLD").is_ok();
+    let mut dump = match std::env::var("DUMP") {
+        Ok(path) => Some(std::io::BufWriter::new(std::fs::File::create(path)?)),
+        Err(_) => None,
+    };
     let t_all = Instant::now();
     for r in 0..reps {
         for (k, s) in states.iter().enumerate() {
             for wheel in 0..2u8 {
+                if cold {
+                    cs[wheel as usize] = WheelRailContact::new(cs[wheel as usize].settings.clone(), geom.clone())
+                        .map_err(anyhow::Error::msg)?;
+                }
                 let t0 = Instant::now();
                 let res = cs[wheel as usize]
                     .solve(k as u64, wheel, s, &rail, v)
                     .map_err(anyhow::Error::msg)?;
                 let dt = t0.elapsed().as_secs_f64() * 1e3;
+                if let (Some(d), 0) = (dump.as_mut(), r) {
+                    use std::io::Write;
+                    let [fx, fy, fz] = res.force;
+                    let [mx, my, mz] = res.moment;
+                    writeln!(
+                        d,
+                        "{k} {wheel} {} {fx:.12e} {fy:.12e} {fz:.12e} {mx:.12e} {my:.12e} {mz:.12e}",
+                        res.n_patches
+                    )?;
+                }
                 if r == 0 && k > 0 {
                     times.push(dt);
                     patches[(res.n_patches as usize).min(2)] += 1;

@@ -8,7 +8,8 @@
 //! reference point, n the rail's outward normal there (rail → wheel), x the wheel's rolling
 //! direction (A's x axis) projected on the contact plane, y = n × x. The gap at an element
 //! centre q is measured along n: gap = t_wheel − t_rail where q + t n meets the wheel and the
-//! rail surfaces (each found by Newton from t = 0). With yaw the wheel surface is not
+//! rail surfaces (each found by Newton: from t = 0, the neighbour's value along a row, or the
+//! patch's former field at the same place, stopped at the same tolerance from any start). With yaw the wheel surface is not
 //! symmetric about x = 0, so the gap minimum moves along x (ahead of the axle on a flange).
 
 // `!(a > b)` is meant: it also rejects NaN.
@@ -65,24 +66,65 @@ pub fn rail_intersection(rail: &Profile, rp: &RailPlacement, q: &Vector3<f64>, n
 const TIGHT: f64 = 1e-14;
 const LOOSE: f64 = 1e-11;
 
+/// Newton also stops after a step dt whose predicted remaining error, the quadratic
+/// convergence term |f''/(2 f')| dt² taken with a safety factor [`NEWTON_SAFETY`], is below
+/// this (m), for steps below [`NEWTON_QUADRATIC_STEP`]: the iterate is then as close to the
+/// root as the `TIGHT` test leaves it (round-off of the surface coordinates, ≈ 1e-16 m), one
+/// evaluation earlier.
+const NEWTON_ERROR: f64 = 1e-15;
+const NEWTON_SAFETY: f64 = 50.0;
+const NEWTON_QUADRATIC_STEP: f64 = 1e-7;
+
+/// A Newton start from the last field's intersection at the same place is kept only if its
+/// first step is below this (m); otherwise the element starts as before from its neighbour (or
+/// t = 0), so that a stale start cannot pick another root.
+const WARM_FIRST_STEP: f64 = 1e-6;
+
+/// Whether the Newton step `dt` of a function with derivatives `fp`, `fpp` leaves an error
+/// below [`NEWTON_ERROR`].
+#[inline]
+fn converged_quadratically(dt: f64, fp: f64, fpp: f64) -> bool {
+    dt.abs() < NEWTON_QUADRATIC_STEP && 0.5 * NEWTON_SAFETY * (fpp / fp).abs() * dt * dt < NEWTON_ERROR
+}
+
 fn rail_hit(rail: &Profile, rp: &RailPlacement, q: &Vector3<f64>, n: &Vector3<f64>, t0: f64) -> Option<f64> {
+    rail_newton(rail, rp, q, n, t0, f64::INFINITY)
+}
+
+/// Newton on the rail's height along q + t n from `t0`; None also where the first step
+/// exceeds `first_step` m.
+fn rail_newton(
+    rail: &Profile,
+    rp: &RailPlacement,
+    q: &Vector3<f64>,
+    n: &Vector3<f64>,
+    t0: f64,
+    first_step: f64,
+) -> Option<f64> {
     let (eu, ev) = (rp.e_u(), rp.e_v());
     let (u0, w0) = rp.to_profile(q);
     let (du, dw) = (eu.dot(n), ev.dot(n));
     let mut t = t0;
     let mut last = f64::INFINITY;
-    for _ in 0..50 {
+    for k in 0..50 {
         let u = u0 + t * du;
-        let [z, z1, _] = rail.eval(u)?;
+        let [z, z1, z2] = rail.eval(u)?;
         let f = w0 + t * dw - z;
         let fp = dw - z1 * du;
         if fp.abs() < 1e-12 {
             return None;
         }
         let dt = f / fp;
+        if k == 0 && !(dt.abs() <= first_step) {
+            return None;
+        }
         t -= dt;
         last = dt.abs();
         if last < TIGHT {
+            break;
+        }
+        if converged_quadratically(dt, fp, z2 * du * du) {
+            last = 0.0;
             break;
         }
     }
@@ -103,28 +145,51 @@ pub fn wheel_intersection(wheel: &Profile, wp: &WheelPlacement, q: &Vector3<f64>
 }
 
 fn wheel_hit(wheel: &Profile, wp: &WheelPlacement, q: &Vector3<f64>, n: &Vector3<f64>, t0: f64) -> Option<f64> {
+    wheel_newton(wheel, wp, q, n, t0, f64::INFINITY)
+}
+
+/// Newton on the wheel's radius along q + t n from `t0` (g = ρ − r(s), ρ the distance from
+/// the axle, s the profile coordinate); None also where the first step exceeds `first_step` m.
+fn wheel_newton(
+    wheel: &Profile,
+    wp: &WheelPlacement,
+    q: &Vector3<f64>,
+    n: &Vector3<f64>,
+    t0: f64,
+    first_step: f64,
+) -> Option<f64> {
     let a = wp.rot.transpose() * (q - wp.centre);
     let d = wp.rot.transpose() * n;
     let sg = wp.side.sign();
     let mut t = t0;
     let mut last = f64::INFINITY;
-    for _ in 0..50 {
+    for k in 0..50 {
         let w = a + d * t;
         let s = wp.profile_s(w.y);
-        let [f, f1, _] = wheel.eval(s)?;
+        let [f, f1, f2] = wheel.eval(s)?;
         let rho = (w.x * w.x + w.z * w.z).sqrt();
         if !(rho > 0.0) || w.z >= 0.0 {
             return None;
         }
         let g = rho - (wp.nominal_radius + f);
-        let gp = (w.x * d.x + w.z * d.z) / rho - f1 * sg * d.y;
+        let rho_t = (w.x * d.x + w.z * d.z) / rho;
+        let gp = rho_t - f1 * sg * d.y;
         if gp.abs() < 1e-12 {
             return None;
         }
         let dt = g / gp;
+        if k == 0 && !(dt.abs() <= first_step) {
+            return None;
+        }
         t -= dt;
         last = dt.abs();
         if last < TIGHT {
+            break;
+        }
+        // g'' = (d_x² + d_z² − ρ'²)/ρ − f'' d_y² (ds/dt = ±d_y).
+        let gpp = (d.x * d.x + d.z * d.z - rho_t * rho_t) / rho - f2 * d.y * d.y;
+        if converged_quadratically(dt, gp, gpp) {
+            last = 0.0;
             break;
         }
     }
@@ -162,6 +227,41 @@ pub fn contact_frame(
     Some(ContactFrame { origin, x, y, n })
 }
 
+/// The intersection parameters t_w, t_r (m along the frame normal from the element centre; NaN
+/// where the normal line misses a surface) of every element of a gap field, with its frame and
+/// grid: the mid-surface heights of [`crate::surface_slip`] and the Newton starts of the next
+/// field of the same patch (`*_from` functions).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldStarts {
+    pub frame: ContactFrame,
+    pub grid: Grid,
+    pub tw: Vec<f64>,
+    pub tr: Vec<f64>,
+}
+
+impl FieldStarts {
+    /// Mid-surface heights h = (t_w + t_r)/2 per element (NaN where a surface is missed).
+    pub fn mid_heights(&self) -> Vec<f64> {
+        self.tw.iter().zip(&self.tr).map(|(w, r)| 0.5 * (w + r)).collect()
+    }
+
+    /// The stored (t_w, t_r) of the element whose centre is nearest to the inertial point q
+    /// (projected on this field's plane), if q lies on the grid and both were found.
+    #[inline]
+    fn near(&self, q: &Vector3<f64>) -> Option<(f64, f64)> {
+        let g = &self.grid;
+        let d = q - self.frame.origin;
+        let fx = ((d.dot(&self.frame.x) - g.x0) / g.dx).round();
+        let fy = ((d.dot(&self.frame.y) - g.y0) / g.dy).round();
+        if !(fx >= 0.0 && fy >= 0.0 && fx < g.nx as f64 && fy < g.ny as f64) {
+            return None;
+        }
+        let i = g.index(fx as usize, fy as usize);
+        let (w, r) = (self.tw[i], self.tr[i]);
+        (w.is_finite() && r.is_finite()).then_some((w, r))
+    }
+}
+
 /// The gap field on a given grid in a given frame.
 pub fn gap_field(
     wheel: &Profile,
@@ -171,30 +271,69 @@ pub fn gap_field(
     frame: &ContactFrame,
     grid: Grid,
 ) -> GapField {
-    let mut gap = Vec::with_capacity(grid.len());
+    gap_field_from(wheel, wp, rail, rp, frame, grid, None).0
+}
+
+/// [`gap_field`] with its intersection parameters; each element's Newton iterations start
+/// from `starts` (a former field of the patch) at the same place where that start is within
+/// a small first step of the root, else from the neighbour's intersections along the row (as
+/// [`gap_field`]), else from t = 0. Each intersection converges to the same tolerance from
+/// any start: the field differs from [`gap_field`]'s by round-off.
+pub fn gap_field_from(
+    wheel: &Profile,
+    wp: &WheelPlacement,
+    rail: &Profile,
+    rp: &RailPlacement,
+    frame: &ContactFrame,
+    grid: Grid,
+    starts: Option<&FieldStarts>,
+) -> (GapField, FieldStarts) {
+    let n = grid.len();
+    let mut gap = Vec::with_capacity(n);
+    let (mut tws, mut trs) = (Vec::with_capacity(n), Vec::with_capacity(n));
     for iy in 0..grid.ny {
         // Newton starts from the neighbour's intersections along each row.
         let (mut tw, mut tr) = (0.0, 0.0);
         for ix in 0..grid.nx {
             let (x, y) = grid.centre(ix, iy);
             let q = frame.origin + frame.x * x + frame.y * y;
-            let w = wheel_hit(wheel, wp, &q, &frame.n, tw).or_else(|| wheel_hit(wheel, wp, &q, &frame.n, 0.0));
-            let r = rail_hit(rail, rp, &q, &frame.n, tr).or_else(|| rail_hit(rail, rp, &q, &frame.n, 0.0));
+            let warm = starts.and_then(|s| s.near(&q));
+            let w = warm
+                .and_then(|(w0, _)| wheel_newton(wheel, wp, &q, &frame.n, w0, WARM_FIRST_STEP))
+                .or_else(|| wheel_hit(wheel, wp, &q, &frame.n, tw))
+                .or_else(|| wheel_hit(wheel, wp, &q, &frame.n, 0.0));
+            let r = warm
+                .and_then(|(_, r0)| rail_newton(rail, rp, &q, &frame.n, r0, WARM_FIRST_STEP))
+                .or_else(|| rail_hit(rail, rp, &q, &frame.n, tr))
+                .or_else(|| rail_hit(rail, rp, &q, &frame.n, 0.0));
             match (w, r) {
                 (Some(w), Some(r)) => {
                     gap.push(w - r);
+                    tws.push(w);
+                    trs.push(r);
                     (tw, tr) = (w, r);
                 }
-                _ => gap.push(NO_SURFACE_GAP),
+                _ => {
+                    gap.push(NO_SURFACE_GAP);
+                    tws.push(f64::NAN);
+                    trs.push(f64::NAN);
+                }
             }
         }
     }
-    GapField {
+    let field = GapField {
         grid,
         frame: *frame,
         gap,
         slip_offset: Vec::new(),
-    }
+    };
+    let starts = FieldStarts {
+        frame: *frame,
+        grid,
+        tw: tws,
+        tr: trs,
+    };
+    (field, starts)
 }
 
 /// Gap field of the potential contact area around one contact point: the grid is grown until
@@ -230,6 +369,24 @@ pub fn field_around(
     cover: &[Vector3<f64>],
     walls: &[(Vector3<f64>, Vector3<f64>)],
 ) -> GapField {
+    field_around_from(wheel, wp, rail, rp, frame, opts, cover, walls, None).0
+}
+
+/// [`field_around`] with the intersection parameters of the field's elements, the Newton
+/// iterations started from `starts` where they are close ([`gap_field_from`]); a grid grown
+/// again starts from the one before it. Same field as [`field_around`] up to round-off.
+#[allow(clippy::too_many_arguments)]
+pub fn field_around_from(
+    wheel: &Profile,
+    wp: &WheelPlacement,
+    rail: &Profile,
+    rp: &RailPlacement,
+    frame: &ContactFrame,
+    opts: &PatchOptions,
+    cover: &[Vector3<f64>],
+    walls: &[(Vector3<f64>, Vector3<f64>)],
+    starts: Option<&FieldStarts>,
+) -> (GapField, FieldStarts) {
     let frame = *frame;
     let outside = |q: &Vector3<f64>| walls.iter().any(|(p, d)| (q - p).dot(d) > 0.0);
     let da = opts.da;
@@ -238,7 +395,14 @@ pub fn field_around(
         if outside(&q) {
             return NO_SURFACE_GAP;
         }
-        gap_at(wheel, wp, rail, rp, &q, &frame.n).unwrap_or(NO_SURFACE_GAP)
+        let warm = starts.and_then(|s| s.near(&q)).and_then(|(w0, r0)| {
+            Some(
+                wheel_newton(wheel, wp, &q, &frame.n, w0, WARM_FIRST_STEP)?
+                    - rail_newton(rail, rp, &q, &frame.n, r0, WARM_FIRST_STEP)?,
+            )
+        });
+        warm.or_else(|| gap_at(wheel, wp, rail, rp, &q, &frame.n))
+            .unwrap_or(NO_SURFACE_GAP)
     };
     let g0 = g(0.0, 0.0);
     let limit = opts.max_gap.max(g0 + 0.01e-3);
@@ -266,6 +430,7 @@ pub fn field_around(
         yhi = yhi.max(y.ceil() as i64 + 1).min(kmax);
     }
     let m = opts.margin as i64;
+    let mut grown: Option<FieldStarts> = None;
     loop {
         let grid = Grid {
             nx: (xhi - xlo + 1 + 2 * m) as usize,
@@ -275,7 +440,7 @@ pub fn field_around(
             x0: (xlo - m) as f64 * da + opts.grid_offset.0,
             y0: (ylo - m) as f64 * da + opts.grid_offset.1,
         };
-        let mut field = gap_field(wheel, wp, rail, rp, &frame, grid);
+        let (mut field, found) = gap_field_from(wheel, wp, rail, rp, &frame, grid, grown.as_ref().or(starts));
         if !walls.is_empty() {
             for iy in 0..grid.ny {
                 for ix in 0..grid.nx {
@@ -294,8 +459,9 @@ pub fn field_around(
         let grow_ylo = (0..=w).any(|ix| inner(ix, 0)) && -ylo < kmax;
         let grow_yhi = (0..=w).any(|ix| inner(ix, h)) && yhi < kmax;
         if !(grow_xlo || grow_xhi || grow_ylo || grow_yhi) {
-            return field;
+            return (field, found);
         }
+        grown = Some(found);
         let step = |k: i64| (k.abs() / 4).max(2);
         if grow_xlo {
             xlo -= step(xlo);

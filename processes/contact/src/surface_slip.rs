@@ -69,25 +69,44 @@ pub fn slip_offsets(
     let g = field.grid;
     let f = field.frame;
     let n = g.len();
-    let mut out = vec![[0.0; 2]; n];
     let near = |i: usize| field.gap[i] < max_gap;
     // Mid heights at the element centres of the elements near contact and their neighbours.
-    let mut h: Vec<Option<f64>> = vec![None; n];
+    let mut h = vec![f64::NAN; n];
     for iy in 0..g.ny {
         for ix in 0..g.nx {
             let wanted = (iy.saturating_sub(1)..=(iy + 1).min(g.ny - 1))
                 .any(|jy| (ix.saturating_sub(1)..=(ix + 1).min(g.nx - 1)).any(|jx| near(g.index(jx, jy))));
             if wanted {
                 let (x, y) = g.centre(ix, iy);
-                h[g.index(ix, iy)] = s.mid_height(&(f.origin + f.x * x + f.y * y), &f.n);
+                h[g.index(ix, iy)] = s.mid_height(&(f.origin + f.x * x + f.y * y), &f.n).unwrap_or(f64::NAN);
             }
         }
     }
+    slip_offsets_from_heights(field, &h, max_gap, speed, dv)
+}
+
+/// [`slip_offsets`] from given mid heights h = (t_w + t_r)/2 of the element centres (grid
+/// order, NaN where a surface is missed; e.g. [`crate::interpenetration::FieldStarts::mid_heights`]
+/// of the field's own intersections, so that no surface is intersected again). Only the
+/// heights of the elements near contact and of their neighbours are read.
+pub fn slip_offsets_from_heights(
+    field: &GapField,
+    heights: &[f64],
+    max_gap: f64,
+    speed: f64,
+    dv: impl Fn(&Vector3<f64>) -> Vector3<f64>,
+) -> Vec<[f64; 2]> {
+    let g = field.grid;
+    let f = field.frame;
+    let n = g.len();
+    let mut out = vec![[0.0; 2]; n];
+    let near = |i: usize| field.gap[i] < max_gap;
+    let h = |i: usize| heights.get(i).copied().filter(|v| v.is_finite());
     let at = |ix: isize, iy: isize| -> Option<f64> {
         if ix < 0 || iy < 0 || ix as usize >= g.nx || iy as usize >= g.ny {
             return None;
         }
-        h[g.index(ix as usize, iy as usize)]
+        h(g.index(ix as usize, iy as usize))
     };
     // Central difference, one-sided where a neighbour is missing.
     let slope = |m: Option<f64>, c: f64, p: Option<f64>, d: f64| match (m, p) {

@@ -108,11 +108,18 @@ use crate::geometry::{GeometryError, RailPlacement, Side, WheelPlacement, Wheels
 use crate::geometry_table::TableGeometry;
 use crate::grid::{ContactFrame, GapField, Grid};
 use crate::hertz::{Hertz, KalkerCoefficients};
-use crate::interpenetration::{PatchOptions, field_around};
+use crate::interpenetration::{FieldStarts, PatchOptions, field_around_from};
 use crate::normal::NormalSpec;
 use crate::regions::{Region, Regions, regions};
-use crate::surface_slip::{Surfaces, slip_offsets};
+use crate::surface_slip::slip_offsets_from_heights;
 use crate::tangential::{Creepage, ElementState};
+
+/// Patch slots of the BEM warm starts: the two regions' own patches and their merged patch.
+const SLOTS: usize = MAX_PATCHES + 1;
+
+/// The slot of the merged patch of two regions (its own warm start: the merged patch is
+/// solved in the same step as the first region's own patch).
+const MERGED_SLOT: usize = MAX_PATCHES;
 
 /// Smallest half width of the differences that give the FASTSIM patch's curvatures, m.
 pub const CURVATURE_STENCIL: f64 = 1.0e-3;
@@ -315,7 +322,12 @@ enum Solved {
 pub struct WheelRailContact {
     pub settings: WheelRailSettings,
     pub geometry: WheelsetGeometry,
+    /// BEM solvers (warm starts) per patch slot: 0 and 1 the regions' own patches, 2 the merged
+    /// patch of two regions ([`MERGED_SLOT`]).
     bem: Vec<BemContact>,
+    /// Per slot as `bem`, the intersections of the slot's last gap field (Newton starts of the
+    /// next one, [`crate::interpenetration::field_around_from`]).
+    starts: Vec<Option<FieldStarts>>,
     last: Vec<Solved>,
     /// Per patch of the last solve (as `last`): the reference frame, contact angle and the
     /// solves the reference took (pressure-centre: 1 + re-solves).
@@ -352,7 +364,7 @@ impl WheelRailContact {
             poisson: settings.poisson,
             ..Default::default()
         };
-        let bem = (0..MAX_PATCHES)
+        let bem = (0..SLOTS)
             .map(|_| BemContact::new(bem_settings))
             .collect::<Result<Vec<_>, _>>();
         let table = (settings.geometry == GeometryMode::Table)
@@ -361,6 +373,7 @@ impl WheelRailContact {
             settings,
             geometry,
             bem: bem?,
+            starts: vec![None; SLOTS],
             last: Vec::new(),
             refs: Vec::new(),
             table,
@@ -526,7 +539,7 @@ impl WheelRailContact {
                 let pi = self.patch_of(ctx, ri, 0, Some((at, toward)))?;
                 let pj = self.patch_of(ctx, rj, 1, Some((at, -toward)))?;
                 let merged = match (w < 1.0).then(|| found.merged(i, j)).flatten() {
-                    Some(m) => self.patch_of(ctx, &m, 0, None)?,
+                    Some(m) => self.patch_of(ctx, &m, MERGED_SLOT, None)?,
                     None => None,
                 };
                 let share = ri.weight / (ri.weight + rj.weight);
@@ -593,9 +606,10 @@ impl WheelRailContact {
         region: &Region,
         frame: &ContactFrame,
         walls: &[(Vector3<f64>, Vector3<f64>)],
-    ) -> GapField {
+        starts: Option<&FieldStarts>,
+    ) -> (GapField, FieldStarts) {
         let geo = &self.geometry;
-        let mut field = field_around(
+        let (mut field, found) = field_around_from(
             &geo.wheel,
             &ctx.wp,
             &geo.rail,
@@ -604,19 +618,17 @@ impl WheelRailContact {
             &self.settings.patch,
             &[region.ends.0, region.ends.1],
             walls,
+            starts,
         );
         if self.settings.rigid_slip == RigidSlip::Surface {
-            let surfaces = Surfaces {
-                wheel: &geo.wheel,
-                wp: &ctx.wp,
-                rail: &geo.rail,
-                rp: &ctx.rp,
-            };
-            field.slip_offset = slip_offsets(&surfaces, &field, self.settings.patch.max_gap, ctx.speed, |p| {
-                ctx.relative_velocity(p)
-            });
+            // The mid-surface heights from the field's own intersections.
+            let heights = found.mid_heights();
+            field.slip_offset =
+                slip_offsets_from_heights(&field, &heights, self.settings.patch.max_gap, ctx.speed, |p| {
+                    ctx.relative_velocity(p)
+                });
         }
-        field
+        (field, found)
     }
 
     /// The plane of the rail surface under the point q of a frame's plane: the rail point
@@ -651,7 +663,8 @@ impl WheelRailContact {
                 let walls: Vec<_> = wall.into_iter().collect();
                 let mut solves = 0;
                 loop {
-                    let field = self.region_field(ctx, region, &frame, &walls);
+                    let (field, found) = self.region_field(ctx, region, &frame, &walls, self.starts[slot].as_ref());
+                    self.starts[slot] = Some(found);
                     let (angle, radius) = self.region_angles(ctx, &frame.n, region);
                     solves += 1;
                     let Some((mut out, solved)) = self.solve_bem_patch(slot, field, ctx, angle, radius)? else {
