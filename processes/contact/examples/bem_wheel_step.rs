@@ -9,7 +9,7 @@
 //! median and 90th percentile. A = 0.5 mm by default stays on the tread (one or two patches),
 //! A = 7 mm reaches the flange. `REPS=k` repeats the sequence k times (for `perf record`);
 //! `DUMP=FILE` writes every solve's force and moment (full precision) to FILE, to compare two
-//! builds; `COLD=1` solves every step with a fresh model (no warm start: the reference).
+//! builds (with the solve's time and the patches' BEM iterations); `COLD=1` solves every step with a fresh model (no warm start: the reference).
 use railcosim_contact::geometry::WheelsetGeometry;
 use railcosim_contact::wheel_rail::{PatchModel, WheelRailContact, WheelRailSettings};
 use railcosim_shared::{ContactModel, RailState, WheelState};
@@ -71,9 +71,12 @@ fn main() -> anyhow::Result<()> {
                     use std::io::Write;
                     let [fx, fy, fz] = res.force;
                     let [mx, my, mz] = res.moment;
+                    let its: Vec<usize> = (0..res.n_patches as usize)
+                        .filter_map(|p| cs[wheel as usize].patch_iterations(p))
+                        .collect();
                     writeln!(
                         d,
-                        "{k} {wheel} {} {fx:.12e} {fy:.12e} {fz:.12e} {mx:.12e} {my:.12e} {mz:.12e}",
+                        "{k} {wheel} {} {fx:.12e} {fy:.12e} {fz:.12e} {mx:.12e} {my:.12e} {mz:.12e} {dt:.4} {its:?}",
                         res.n_patches
                     )?;
                 }

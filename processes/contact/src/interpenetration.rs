@@ -103,7 +103,13 @@ fn rail_newton(
 ) -> Option<f64> {
     let (eu, ev) = (rp.e_u(), rp.e_v());
     let (u0, w0) = rp.to_profile(q);
-    let (du, dw) = (eu.dot(n), ev.dot(n));
+    rail_newton_at(rail, u0, w0, eu.dot(n), ev.dot(n), t0, first_step)
+}
+
+/// [`rail_newton`] for the line through the profile point (u0, w0) with the direction
+/// (du, dw) in the rail's profile plane.
+#[inline]
+fn rail_newton_at(rail: &Profile, u0: f64, w0: f64, du: f64, dw: f64, t0: f64, first_step: f64) -> Option<f64> {
     let mut t = t0;
     let mut last = f64::INFINITY;
     for k in 0..50 {
@@ -160,6 +166,19 @@ fn wheel_newton(
 ) -> Option<f64> {
     let a = wp.rot.transpose() * (q - wp.centre);
     let d = wp.rot.transpose() * n;
+    wheel_newton_at(wheel, wp, &a, &d, t0, first_step)
+}
+
+/// [`wheel_newton`] for the line a + t d in the wheel's frame A.
+#[inline]
+fn wheel_newton_at(
+    wheel: &Profile,
+    wp: &WheelPlacement,
+    a: &Vector3<f64>,
+    d: &Vector3<f64>,
+    t0: f64,
+    first_step: f64,
+) -> Option<f64> {
     let sg = wp.side.sign();
     let mut t = t0;
     let mut last = f64::INFINITY;
@@ -245,20 +264,45 @@ impl FieldStarts {
         self.tw.iter().zip(&self.tr).map(|(w, r)| 0.5 * (w + r)).collect()
     }
 
-    /// The stored (t_w, t_r) of the element whose centre is nearest to the inertial point q
-    /// (projected on this field's plane), if q lies on the grid and both were found.
+    /// The stored (t_w, t_r) of element (ix, iy), if both were found.
     #[inline]
-    fn near(&self, q: &Vector3<f64>) -> Option<(f64, f64)> {
-        let g = &self.grid;
-        let d = q - self.frame.origin;
-        let fx = ((d.dot(&self.frame.x) - g.x0) / g.dx).round();
-        let fy = ((d.dot(&self.frame.y) - g.y0) / g.dy).round();
-        if !(fx >= 0.0 && fy >= 0.0 && fx < g.nx as f64 && fy < g.ny as f64) {
-            return None;
-        }
-        let i = g.index(fx as usize, fy as usize);
+    fn at(&self, ix: usize, iy: usize) -> Option<(f64, f64)> {
+        let i = self.grid.index(ix, iy);
         let (w, r) = (self.tw[i], self.tr[i]);
         (w.is_finite() && r.is_finite()).then_some((w, r))
+    }
+
+    /// The map from (x, y) of `frame`'s plane to the fractional element indices of this
+    /// field (the projection on this field's plane): (c0, cx, cy) per index, index = c0 + cx x
+    /// + cy y.
+    fn index_map(&self, frame: &ContactFrame) -> [[f64; 3]; 2] {
+        let (g, f) = (&self.grid, &self.frame);
+        let o = frame.origin - f.origin;
+        [
+            [
+                (o.dot(&f.x) - g.x0) / g.dx,
+                frame.x.dot(&f.x) / g.dx,
+                frame.y.dot(&f.x) / g.dx,
+            ],
+            [
+                (o.dot(&f.y) - g.y0) / g.dy,
+                frame.x.dot(&f.y) / g.dy,
+                frame.y.dot(&f.y) / g.dy,
+            ],
+        ]
+    }
+
+    /// The stored (t_w, t_r) of the element nearest to (x, y) of a plane with the
+    /// [`FieldStarts::index_map`] `map`, if on the grid and both were found.
+    #[inline]
+    fn near(&self, map: &[[f64; 3]; 2], x: f64, y: f64) -> Option<(f64, f64)> {
+        let fx = map[0][0] + map[0][1] * x + map[0][2] * y + 0.5;
+        let fy = map[1][0] + map[1][1] * x + map[1][2] * y + 0.5;
+        if !(fx >= 0.0 && fy >= 0.0 && fx < self.grid.nx as f64 && fy < self.grid.ny as f64) {
+            return None;
+        }
+        // Truncation of a non-negative value: the nearest element.
+        self.at(fx as usize, fy as usize)
     }
 }
 
@@ -291,21 +335,38 @@ pub fn gap_field_from(
     let n = grid.len();
     let mut gap = Vec::with_capacity(n);
     let (mut tws, mut trs) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    // The lines q + t n of the elements in the wheel's frame A (a + t d, a affine in the
+    // element's x, y) and in the rail's profile plane.
+    let rt = wp.rot.transpose();
+    let (a0, ax, ay, d) = (
+        rt * (frame.origin - wp.centre),
+        rt * frame.x,
+        rt * frame.y,
+        rt * frame.n,
+    );
+    let (eu, ev) = (rp.e_u(), rp.e_v());
+    let (u0, w0) = rp.to_profile(&frame.origin);
+    let (ux, uy, wx, wy) = (eu.dot(&frame.x), eu.dot(&frame.y), ev.dot(&frame.x), ev.dot(&frame.y));
+    let (du, dw) = (eu.dot(&frame.n), ev.dot(&frame.n));
+    let map = starts.map(|s| (s, s.index_map(frame)));
     for iy in 0..grid.ny {
         // Newton starts from the neighbour's intersections along each row.
         let (mut tw, mut tr) = (0.0, 0.0);
         for ix in 0..grid.nx {
             let (x, y) = grid.centre(ix, iy);
-            let q = frame.origin + frame.x * x + frame.y * y;
-            let warm = starts.and_then(|s| s.near(&q));
+            let a = a0 + ax * x + ay * y;
+            let (u, v) = (u0 + ux * x + uy * y, w0 + wx * x + wy * y);
+            let warm = map.as_ref().and_then(|(s, m)| s.near(m, x, y));
+            let wheel_from = |t0: f64, first: f64| wheel_newton_at(wheel, wp, &a, &d, t0, first);
+            let rail_from = |t0: f64, first: f64| rail_newton_at(rail, u, v, du, dw, t0, first);
             let w = warm
-                .and_then(|(w0, _)| wheel_newton(wheel, wp, &q, &frame.n, w0, WARM_FIRST_STEP))
-                .or_else(|| wheel_hit(wheel, wp, &q, &frame.n, tw))
-                .or_else(|| wheel_hit(wheel, wp, &q, &frame.n, 0.0));
+                .and_then(|(w0, _)| wheel_from(w0, WARM_FIRST_STEP))
+                .or_else(|| wheel_from(tw, f64::INFINITY))
+                .or_else(|| wheel_from(0.0, f64::INFINITY));
             let r = warm
-                .and_then(|(_, r0)| rail_newton(rail, rp, &q, &frame.n, r0, WARM_FIRST_STEP))
-                .or_else(|| rail_hit(rail, rp, &q, &frame.n, tr))
-                .or_else(|| rail_hit(rail, rp, &q, &frame.n, 0.0));
+                .and_then(|(_, r0)| rail_from(r0, WARM_FIRST_STEP))
+                .or_else(|| rail_from(tr, f64::INFINITY))
+                .or_else(|| rail_from(0.0, f64::INFINITY));
             match (w, r) {
                 (Some(w), Some(r)) => {
                     gap.push(w - r);
@@ -389,13 +450,14 @@ pub fn field_around_from(
 ) -> (GapField, FieldStarts) {
     let frame = *frame;
     let outside = |q: &Vector3<f64>| walls.iter().any(|(p, d)| (q - p).dot(d) > 0.0);
+    let map = starts.map(|s| (s, s.index_map(&frame)));
     let da = opts.da;
     let g = |x: f64, y: f64| {
         let q = frame.origin + frame.x * x + frame.y * y;
         if outside(&q) {
             return NO_SURFACE_GAP;
         }
-        let warm = starts.and_then(|s| s.near(&q)).and_then(|(w0, r0)| {
+        let warm = map.as_ref().and_then(|(s, m)| s.near(m, x, y)).and_then(|(w0, r0)| {
             Some(
                 wheel_newton(wheel, wp, &q, &frame.n, w0, WARM_FIRST_STEP)?
                     - rail_newton(rail, rp, &q, &frame.n, r0, WARM_FIRST_STEP)?,
