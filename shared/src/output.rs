@@ -217,6 +217,19 @@ pub struct Part {
 /// Reads a part file written by [`Table::stream_part`] or [`Table::write_part`]: a last line
 /// without its line end is a line cut by a kill and is dropped, never parsed.
 pub fn read_part(path: &Path) -> std::io::Result<Part> {
+    read_part_text(path).map(|p| p.part)
+}
+
+/// A part file read back with its text ([`read_part_text`]): the complete lines, header first.
+#[derive(Debug, Clone)]
+pub struct PartText {
+    pub part: Part,
+    pub text: String,
+}
+
+/// [`read_part`] that also keeps the complete lines' text (to join parts without formatting
+/// their numbers again: the text is what [`Table::write_csv`] would write for the rows).
+pub fn read_part_text(path: &Path) -> std::io::Result<PartText> {
     // A part is a regular file: a device or a pipe in its place (a link to /dev/zero, say)
     // would be read for ever.
     if !std::fs::metadata(path)?.is_file() {
@@ -225,21 +238,26 @@ pub fn read_part(path: &Path) -> std::io::Result<Part> {
             format!("{}: not a regular file", path.display()),
         ));
     }
-    let text = std::fs::read_to_string(path)?;
-    let (complete, dropped) = match text.rfind('\n') {
-        Some(i) if i + 1 < text.len() => (&text[..=i], true),
-        Some(_) => (text.as_str(), false),
-        None => ("", !text.is_empty()),
+    let mut text = std::fs::read_to_string(path)?;
+    let (keep, dropped) = match text.rfind('\n') {
+        Some(i) if i + 1 < text.len() => (i + 1, true),
+        Some(_) => (text.len(), false),
+        None => (0, !text.is_empty()),
     };
-    if complete.is_empty() {
+    text.truncate(keep);
+    if text.is_empty() {
         return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidData,
             format!("{}: no complete header line", path.display()),
         ));
     }
-    Ok(Part {
-        table: Table::parse_csv(complete, path)?,
-        dropped_truncated_line: dropped,
+    let table = Table::parse_csv(&text, path)?;
+    Ok(PartText {
+        part: Part {
+            table,
+            dropped_truncated_line: dropped,
+        },
+        text,
     })
 }
 

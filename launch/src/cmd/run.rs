@@ -435,11 +435,13 @@ fn assemble(checked: &Checked, run_dir: &Path, keep_parts: bool) -> anyhow::Resu
     {
         results.insert("analytic_critical_speed_m_s".into(), serde_json::json!(vc));
     }
-    if joined.as_ref().is_ok_and(|j| j.rows > 0) {
+    if let Ok(j) = joined.as_ref()
+        && j.rows > 0
+    {
         if let railcosim_vehicle::config::VehicleConfig::Coach(_) = &checked.vehicle {
-            coach_results(run_dir, checked.run.duration, track_cant(&checked.track), &mut results);
+            coach_results(&j.table, checked.run.duration, track_cant(&checked.track), &mut results);
         }
-        if let Err(e) = plot_run(run_dir) {
+        if let Err(e) = plot_run(run_dir, &j.table) {
             eprintln!("warning: plots of {}: {e:#}", run_dir.display());
         }
     }
@@ -466,14 +468,11 @@ fn track_cant(track: &railcosim_track::config::TrackConfig) -> f64 {
 
 /// The coach's summary figures (static wheel loads, per-wheel maxima, rim–rail angles, limit
 /// cycle of ws1).
-fn coach_results(run_dir: &Path, duration: f64, cant: f64, results: &mut BTreeMap<String, serde_json::Value>) {
+fn coach_results(table: &Table, duration: f64, cant: f64, results: &mut BTreeMap<String, serde_json::Value>) {
     use railcosim_vehicle::coach::summary::{rim_rail_angles, summarise};
-    let Ok(table) = Table::read_csv(&run_dir.join("timeseries.csv")) else {
-        return;
-    };
     // Two windows fit in the run, the first after the start-up transient of the first fifth.
     let window = (0.4 * duration).clamp(0.01, 2.0);
-    let Some(s) = summarise(&table, window, 0.5e-3) else {
+    let Some(s) = summarise(table, window, 0.5e-3) else {
         return;
     };
     let per_wheel = |f: &dyn Fn(&railcosim_vehicle::coach::summary::WheelSummary) -> f64| -> serde_json::Value {
@@ -488,7 +487,7 @@ fn coach_results(run_dir: &Path, duration: f64, cant: f64, results: &mut BTreeMa
         per_wheel(&|w| w.max_power_density_w_mm2),
     );
     results.insert("two_patch_fraction".into(), per_wheel(&|w| w.two_patch_fraction));
-    if let Some(a) = rim_rail_angles(&table, window, cant) {
+    if let Some(a) = rim_rail_angles(table, window, cant) {
         results.insert(
             "rim_rail_angle_mrad".into(),
             a.iter().map(|x| x * 1e3).collect::<Vec<f64>>().into(),
@@ -519,9 +518,8 @@ fn coach_results(run_dir: &Path, duration: f64, cant: f64, results: &mut BTreeMa
 
 /// Time history and phase portrait of the leading wheelset's lateral motion, PNG and SVG
 /// in `plots/`.
-fn plot_run(run_dir: &Path) -> anyhow::Result<()> {
+fn plot_run(run_dir: &Path, table: &Table) -> anyhow::Result<()> {
     use crate::plot::{Chart, Series, line_chart};
-    let table = Table::read_csv(&run_dir.join("timeseries.csv"))?;
     let (Some(t), Some(y)) = (table.series("t"), table.series("ws1.y")) else {
         return Ok(());
     };
@@ -645,6 +643,8 @@ pub struct Joined {
     pub last_time_s: Option<f64>,
     /// What a user should know: truncated lines dropped, rows one part has beyond another.
     pub notes: Vec<String>,
+    /// The joined table itself (the results and plots read it from here, not from the file).
+    pub table: Table,
 }
 
 /// Joins `parts/vehicle.csv` and `parts/track.csv` (if there) into `timeseries.csv`, row by row
@@ -652,7 +652,7 @@ pub struct Joined {
 /// line without its line end (a process killed while writing it) is dropped, never parsed
 /// (`output::read_part`). The `t` columns of the rows joined must agree.
 pub fn join_parts(run_dir: &Path) -> anyhow::Result<Joined> {
-    use railcosim_shared::output::read_part;
+    use railcosim_shared::output::read_part_text;
     let parts = run_dir.join("parts");
     let vehicle_path = parts.join("vehicle.csv");
     if !vehicle_path.exists() {
@@ -662,29 +662,30 @@ pub fn join_parts(run_dir: &Path) -> anyhow::Result<Joined> {
         );
     }
     let mut notes = Vec::new();
-    let vehicle = read_part(&vehicle_path).with_context(|| format!("reading {}", vehicle_path.display()))?;
-    if vehicle.dropped_truncated_line {
+    let vehicle = read_part_text(&vehicle_path).with_context(|| format!("reading {}", vehicle_path.display()))?;
+    if vehicle.part.dropped_truncated_line {
         notes.push(format!("dropped the truncated last line of {}", vehicle_path.display()));
     }
-    let mut table = vehicle.table;
+    let mut table = vehicle.part.table;
+    let mut track_text = None;
     let track_path = parts.join("track.csv");
     if track_path.exists() {
-        let track = read_part(&track_path).with_context(|| format!("reading {}", track_path.display()))?;
-        if track.dropped_truncated_line {
+        let track = read_part_text(&track_path).with_context(|| format!("reading {}", track_path.display()))?;
+        if track.part.dropped_truncated_line {
             notes.push(format!("dropped the truncated last line of {}", track_path.display()));
         }
-        let track = track.table;
-        if track.columns.len() > 1 {
-            let n = table.rows.len().min(track.rows.len());
-            if table.rows.len() != track.rows.len() {
+        let track_table = track.part.table;
+        if track_table.columns.len() > 1 {
+            let n = table.rows.len().min(track_table.rows.len());
+            if table.rows.len() != track_table.rows.len() {
                 notes.push(format!(
                     "parts/vehicle.csv has {} rows and parts/track.csv {}: joined the first {n}",
                     table.rows.len(),
-                    track.rows.len()
+                    track_table.rows.len()
                 ));
             }
             table.rows.truncate(n);
-            for (k, (row, extra)) in table.rows.iter().zip(&track.rows).enumerate() {
+            for (k, (row, extra)) in table.rows.iter().zip(&track_table.rows).enumerate() {
                 if row[0] != extra[0] {
                     bail!(
                         "parts/vehicle.csv and parts/track.csv disagree at row {}: t = {} s against {} s",
@@ -694,20 +695,36 @@ pub fn join_parts(run_dir: &Path) -> anyhow::Result<Joined> {
                     );
                 }
             }
-            table.columns.extend(track.columns[1..].iter().cloned());
-            for (row, extra) in table.rows.iter_mut().zip(&track.rows) {
+            table.columns.extend(track_table.columns[1..].iter().cloned());
+            for (row, extra) in table.rows.iter_mut().zip(&track_table.rows) {
                 row.extend_from_slice(&extra[1..]);
             }
+            track_text = Some(track.text);
         }
     }
+    // The parts' lines are what `Table::write_csv` writes for their rows: joined as text, line
+    // by line (the track's without its t), not formatted again.
     let path = run_dir.join("timeseries.csv");
-    table
-        .write_csv(&path)
-        .with_context(|| format!("writing {}", path.display()))?;
+    let write = || -> std::io::Result<()> {
+        use std::io::Write as _;
+        let mut w = std::io::BufWriter::new(std::fs::File::create(&path)?);
+        let mut extra = track_text.as_deref().map(str::lines);
+        for line in vehicle.text.lines().take(table.rows.len() + 1) {
+            w.write_all(line.as_bytes())?;
+            if let Some(t) = extra.as_mut().and_then(Iterator::next) {
+                let rest = t.find(',').map_or("", |i| &t[i..]);
+                w.write_all(rest.as_bytes())?;
+            }
+            w.write_all(b"\n")?;
+        }
+        w.flush()
+    };
+    write().with_context(|| format!("writing {}", path.display()))?;
     Ok(Joined {
         rows: table.rows.len(),
         last_time_s: table.rows.last().map(|r| r[0]),
         notes,
+        table,
     })
 }
 
