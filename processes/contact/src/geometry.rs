@@ -987,7 +987,75 @@ fn steepest_flange_point(wheel: &Profile, tip: f64) -> Option<f64> {
 
 #[cfg(test)]
 mod tests {
-    use super::small_sin_cos;
+    use super::{Side, WheelsetGeometry, gap_slices, small_sin_cos};
+    use crate::wheel_rail::{WheelRailContact, WheelRailSettings};
+    use railcosim_shared::{RailState, WheelState};
+
+    /// The slice gaps of a yawed wheel (Newton ended on the quadratic model) are the minima over
+    /// θ of the exact gap w(θ) − z(u(θ)): a golden-section search over θ never finds a gap
+    /// lower by more than 1e-12 m, and the slice's own θ gives back its gap to 1e-12 m. Slices
+    /// within 1 mm of the rail (where regions are scanned; far off it, where the rail falls
+    /// away, the gap need not be convex in θ and the scan only needs that it is large).
+    #[test]
+    fn slice_gaps_are_the_minima_over_the_angle() {
+        let geo = WheelsetGeometry::standard().expect("geometry");
+        let contact = WheelRailContact::new(WheelRailSettings::default(), geo.clone()).expect("contact");
+        let rail = RailState {
+            cant: 0.025,
+            ..Default::default()
+        };
+        let (mut checked, mut worst) = (0, 0.0f64);
+        for (y, yaw) in [(2e-3, 4e-3), (7e-3, -4e-3), (-5e-3, 6e-3)] {
+            let st = geo.solve(y, yaw).expect("pose");
+            let w = WheelState {
+                origin: [0.0, y, st.pose.z],
+                angles: [yaw, st.pose.roll, 0.0],
+                nominal_radius: 0.46,
+                ..Default::default()
+            };
+            for side in [Side::Left, Side::Right] {
+                let wp = contact.wheel_placement(side, &w);
+                let rp = contact.rail_placement(side, &rail, 0.0);
+                let gap_at = |s: f64, theta: f64| -> Option<f64> {
+                    let p = wp.surface_point(&geo.wheel, s, theta)?;
+                    let (u, v) = rp.to_profile(&p);
+                    Some(v - geo.rail.value(u)?)
+                };
+                let (a, b) = geo.wheel.domain();
+                let samples: Vec<f64> = (0..=120).map(|k| a + (b - a) * k as f64 / 120.0).collect();
+                for sl in gap_slices(&geo.wheel, &wp, &geo.rail, &rp, &samples)
+                    .into_iter()
+                    .flatten()
+                    .filter(|sl| sl.gap < 1e-3)
+                {
+                    let Some(own) = gap_at(sl.s, sl.theta) else { continue };
+                    let best = railcosim_profile::golden_min(
+                        |t| gap_at(sl.s, t).unwrap_or(f64::INFINITY),
+                        sl.theta - 0.05,
+                        sl.theta + 0.05,
+                        1e-12,
+                    );
+                    let lowest = gap_at(sl.s, best).unwrap_or(f64::INFINITY);
+                    assert!(
+                        (own - sl.gap).abs() < 1e-12,
+                        "s {}: slice gap {} vs {own} at its θ",
+                        sl.s,
+                        sl.gap
+                    );
+                    assert!(
+                        lowest > sl.gap - 1e-12,
+                        "s {}: gap {} but {lowest} at θ {best}",
+                        sl.s,
+                        sl.gap
+                    );
+                    worst = worst.max(sl.gap - lowest);
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 30, "only {checked} slices checked");
+        assert!(worst < 1e-12, "worst {worst}");
+    }
 
     #[test]
     fn the_small_angle_sine_and_cosine_are_libm_s_to_the_last_bits() {
