@@ -745,12 +745,20 @@ fn settle(plan: &Plan, ports: &LauncherPorts, parts: &mut [Participant], hung: &
     Ok(())
 }
 
+/// Longest the launcher sleeps between two rounds of watching. Everything it must answer
+/// at once rings its bell (status messages, and the contacts after they publish
+/// distribution slices); what it only polls (child exits, the progress on the step board, a
+/// signal) can wait this long. Every round costs the launcher some 100 µs of CPU here (wait
+/// status of every child, the subscribers, the bell's socket), taken from the cores that run
+/// the steps: a round every 5 ms cost 2 % of a `hunting` run's CPU.
+const WATCH_PERIOD: Duration = Duration::from_millis(50);
+
 /// One round of watching: child exits, status messages, interruption.
 fn poll(plan: &Plan, ports: &LauncherPorts, parts: &mut [Participant]) -> anyhow::Result<()> {
     if interrupted() {
         return Err(anyhow!("interrupted by {}", last_signal_name()));
     }
-    let _ = ports.listener.timed_wait(|_| {}, Duration::from_millis(5));
+    let _ = ports.listener.timed_wait(|_| {}, WATCH_PERIOD);
     while let Some(sample) = ports.status.receive().map_err(ipc_err("status receive"))? {
         let s = *sample;
         let Some(role) = Role::from_code(s.role) else { continue };

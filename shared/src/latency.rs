@@ -3,6 +3,12 @@
 //!
 //! Each process writes its histograms to `<run>/latency/<role>.hist` (one line per hop:
 //! name, tab, hex of the HDR V2 serialisation); the launcher merges hops of the same name.
+//!
+//! A recorded value first goes to a short buffer of its hop ([`PENDING`] values) and enters
+//! the histogram when the buffer is full or the histograms are written: a histogram of this
+//! range and precision is some 200 KiB of counts, and a step's few records into it, each a
+//! cache miss after the other processes have run on the core, cost more than the rest of the
+//! instrumentation; a batch touches the counts once per [`PENDING`] values.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -15,8 +21,27 @@ use crate::error::SdkError;
 /// Histograms of one process, addressed by a small index.
 pub struct LatencyRecorder {
     role: String,
-    hops: Vec<(String, Histogram<u64>)>,
+    hops: Vec<Hop>,
     counts: Vec<(String, u64)>,
+}
+
+/// Values a hop buffers before they enter its histogram.
+pub const PENDING: usize = 1024;
+
+/// One hop: its histogram and the values not yet in it.
+struct Hop {
+    name: String,
+    histogram: Histogram<u64>,
+    pending: Vec<u64>,
+}
+
+impl Hop {
+    fn flush(&mut self) {
+        for &ns in &self.pending {
+            self.histogram.saturating_record(ns);
+        }
+        self.pending.clear();
+    }
 }
 
 /// Count of a participant's wake-ups during the steps (its voluntary context switches, as the
@@ -45,16 +70,23 @@ impl LatencyRecorder {
 
     /// Index of the hop `name`, created on first use.
     pub fn hop(&mut self, name: &str) -> usize {
-        if let Some(i) = self.hops.iter().position(|(n, _)| n == name) {
+        if let Some(i) = self.hops.iter().position(|h| h.name == name) {
             return i;
         }
-        self.hops.push((name.to_string(), new_histogram()));
+        self.hops.push(Hop {
+            name: name.to_string(),
+            histogram: new_histogram(),
+            pending: Vec::with_capacity(PENDING),
+        });
         self.hops.len() - 1
     }
 
     pub fn record(&mut self, hop: usize, ns: u64) {
-        if let Some((_, h)) = self.hops.get_mut(hop) {
-            h.saturating_record(ns.clamp(1, MAX_NS));
+        if let Some(h) = self.hops.get_mut(hop) {
+            h.pending.push(ns.clamp(1, MAX_NS));
+            if h.pending.len() >= PENDING {
+                h.flush();
+            }
         }
     }
 
@@ -66,12 +98,9 @@ impl LatencyRecorder {
         }
     }
 
-    pub fn histograms(&self) -> impl Iterator<Item = (&str, &Histogram<u64>)> {
-        self.hops.iter().map(|(n, h)| (n.as_str(), h))
-    }
-
     /// Writes `<run_dir>/latency/<role>.hist`.
-    pub fn write(&self, run_dir: &Path) -> Result<(), SdkError> {
+    pub fn write(&mut self, run_dir: &Path) -> Result<(), SdkError> {
+        self.hops.iter_mut().for_each(Hop::flush);
         let dir = run_dir.join("latency");
         let path = dir.join(format!("{}.hist", self.role));
         let io = |source| SdkError::Io {
@@ -80,7 +109,7 @@ impl LatencyRecorder {
         };
         std::fs::create_dir_all(&dir).map_err(io)?;
         let mut text = String::new();
-        for (name, h) in &self.hops {
+        for Hop { name, histogram: h, .. } in &self.hops {
             let mut bytes = Vec::new();
             V2Serializer::new()
                 .serialize(h, &mut bytes)
@@ -201,7 +230,9 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("railcosim-lat-{}", std::process::id()));
         let mut a = LatencyRecorder::new("contact.0");
         let h = a.hop("vehicle→contact");
+        // More than a buffer's worth (PENDING): values from the buffer and the histogram.
         for v in 1..=1000 {
+            a.record(h, v * 1000);
             a.record(h, v * 1000);
         }
         a.write(&dir).unwrap();
@@ -211,7 +242,7 @@ mod tests {
         b.write(&dir).unwrap();
         let merged = read_all(&dir).unwrap();
         let q = Quantiles::of(&merged["vehicle→contact"]);
-        assert_eq!(q.samples, 1001);
+        assert_eq!(q.samples, 2001);
         assert!((q.p50_ns as f64 - 500_000.0).abs() < 2_500.0, "{q:?}"); // 3 significant digits
         assert!(q.max_ns >= 4_990_000);
         std::fs::remove_dir_all(&dir).unwrap();

@@ -5,9 +5,13 @@
 //!
 //! In a run, a participant's table streams its rows to its part file `<run_dir>/parts/<name>.csv`
 //! as they are pushed ([`Table::stream_part`]): [`Table::push`] hands the row to a writer
-//! thread through a bounded queue ([`STREAM_QUEUE_ROWS`] rows) and returns; the thread formats
-//! the rows and writes whole lines, at the latest [`FLUSH_EVERY`] after a row arrived, and
-//! everything at [`Table::write_part`] (the end, also after a failure or a stop). A process
+//! thread through a bounded queue ([`STREAM_QUEUE_ROWS`] rows) and returns; the thread wakes
+//! every [`FLUSH_EVERY`], takes what is queued, formats the rows and writes whole lines (so a
+//! row is on disk at the latest [`FLUSH_EVERY`] after it arrived), and everything at
+//! [`Table::write_part`] (the end, also after a failure or a stop). A push does not wake the
+//! writer: the step loop pays a queue slot, not a wake-up and a context switch per row (the
+//! vehicle and the track push every recorded step, 1000 times per simulated second in
+//! `hunting`). A process
 //! killed outright loses at most the rows of the last [`FLUSH_EVERY`]; a line cut by the kill
 //! has no line end, and readers of parts drop it ([`read_part`]). A streaming table keeps no
 //! rows in memory. The step loop waits for the disk only if the writer is a whole queue of rows
@@ -16,13 +20,14 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, sync_channel};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, sync_channel};
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-/// Longest time a streamed row waits in the writer before it is written to its part file.
+/// Period of the part writer: the longest time a streamed row waits before it is written to
+/// its part file.
 pub const FLUSH_EVERY: Duration = Duration::from_millis(250);
 
 /// Rows the queue to a part writer holds before [`Table::push`] waits for the disk.
@@ -73,6 +78,9 @@ struct PartStream {
     path: PathBuf,
     tx: Option<SyncSender<Vec<f64>>>,
     thread: Option<JoinHandle<Result<(), OutputError>>>,
+    /// How often the writer has woken up (its periods and the final wake of `close`).
+    #[cfg(test)]
+    wakes: Arc<AtomicUsize>,
 }
 
 impl std::fmt::Debug for PartStream {
@@ -91,14 +99,18 @@ impl PartStream {
         writeln!(file, "{}", columns.join(",")).map_err(io)?;
         let (tx, rx) = sync_channel::<Vec<f64>>(STREAM_QUEUE_ROWS);
         let name = path.clone();
+        let wakes = Arc::new(AtomicUsize::new(0));
+        let counter = Arc::clone(&wakes);
         let thread = std::thread::Builder::new()
             .name("part-writer".into())
-            .spawn(move || write_rows(file, &name, rx))
+            .spawn(move || write_rows(file, &name, rx, &counter))
             .map_err(io)?;
         Ok(Self {
             path,
             tx: Some(tx),
             thread: Some(thread),
+            #[cfg(test)]
+            wakes,
         })
     }
 
@@ -113,11 +125,16 @@ impl PartStream {
     fn close(&mut self) -> Result<(), OutputError> {
         self.tx = None;
         match self.thread.take() {
-            Some(t) => t.join().unwrap_or_else(|_| {
-                Err(OutputError::WriterPanicked {
-                    path: self.path.clone(),
+            Some(t) => {
+                // The writer sleeps until its next period: wake it now, it finds the queue
+                // closed after the last rows.
+                t.thread().unpark();
+                t.join().unwrap_or_else(|_| {
+                    Err(OutputError::WriterPanicked {
+                        path: self.path.clone(),
+                    })
                 })
-            }),
+            }
             None => Ok(()),
         }
     }
@@ -129,49 +146,55 @@ impl Drop for PartStream {
     }
 }
 
-/// The writer thread: formats rows and writes whole lines, at most `FLUSH_EVERY` after a row
-/// arrived; after a write error it drains the queue (so no pusher waits) and reports it.
-fn write_rows(mut file: std::fs::File, path: &Path, rx: Receiver<Vec<f64>>) -> Result<(), OutputError> {
+/// The writer thread: every [`FLUSH_EVERY`] (or when [`PartStream::close`] wakes it) it
+/// takes the queued rows, formats them and writes whole lines; after a write error it keeps
+/// draining the queue (so no pusher waits) and reports it.
+fn write_rows(
+    mut file: std::fs::File,
+    path: &Path,
+    rx: Receiver<Vec<f64>>,
+    wakes: &AtomicUsize,
+) -> Result<(), OutputError> {
     let mut buf = String::new();
-    let mut oldest: Option<Instant> = None;
     let mut failed: Option<OutputError> = None;
-    let mut flush = |buf: &mut String, failed: &mut Option<OutputError>| {
-        if failed.is_none()
-            && !buf.is_empty()
-            && let Err(source) = file.write_all(buf.as_bytes())
-        {
-            let e = OutputError::Write {
-                path: path.to_path_buf(),
-                source,
-            };
-            set_stream_error(crate::error_chain(&e));
-            *failed = Some(e);
-        }
-        buf.clear();
-    };
     loop {
-        let wait = oldest.map_or(FLUSH_EVERY, |t| FLUSH_EVERY.saturating_sub(t.elapsed()));
-        match rx.recv_timeout(wait) {
-            Ok(row) => {
-                if failed.is_none() {
-                    format_row(&row, &mut buf);
-                    oldest.get_or_insert_with(Instant::now);
+        std::thread::park_timeout(FLUSH_EVERY);
+        wakes.fetch_add(1, Ordering::Relaxed);
+        let closed = loop {
+            match rx.try_recv() {
+                Ok(row) => {
+                    if failed.is_none() {
+                        format_row(&row, &mut buf);
+                    }
+                    if buf.len() >= 1 << 20 {
+                        flush_rows(&mut file, path, &mut buf, &mut failed);
+                    }
                 }
-                if oldest.is_some_and(|t| t.elapsed() >= FLUSH_EVERY) || buf.len() >= 1 << 20 {
-                    flush(&mut buf, &mut failed);
-                    oldest = None;
-                }
+                Err(TryRecvError::Empty) => break false,
+                Err(TryRecvError::Disconnected) => break true,
             }
-            Err(RecvTimeoutError::Timeout) => {
-                flush(&mut buf, &mut failed);
-                oldest = None;
-            }
-            Err(RecvTimeoutError::Disconnected) => {
-                flush(&mut buf, &mut failed);
-                return failed.map_or(Ok(()), Err);
-            }
+        };
+        flush_rows(&mut file, path, &mut buf, &mut failed);
+        if closed {
+            return failed.map_or(Ok(()), Err);
         }
     }
+}
+
+/// Writes the formatted lines of `buf` (unless an earlier write failed) and empties it.
+fn flush_rows(file: &mut std::fs::File, path: &Path, buf: &mut String, failed: &mut Option<OutputError>) {
+    if failed.is_none()
+        && !buf.is_empty()
+        && let Err(source) = file.write_all(buf.as_bytes())
+    {
+        let e = OutputError::Write {
+            path: path.to_path_buf(),
+            source,
+        };
+        set_stream_error(crate::error_chain(&e));
+        *failed = Some(e);
+    }
+    buf.clear();
 }
 
 /// One CSV line of a row (round-trip float formatting), with its line end.
@@ -381,6 +404,7 @@ impl Table {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::time::Instant;
 
     fn scratch(name: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("railcosim-output-{name}-{}", std::process::id()));
@@ -436,6 +460,32 @@ mod tests {
             std::thread::sleep(Duration::from_millis(5));
         }
         t.write_part(&dir, "p").expect("close");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// Pushing rows does not wake the writer: 20 000 rows pushed as fast as they come cost a
+    /// handful of writer wake-ups (its periods), not one per row, and all reach the file.
+    #[test]
+    fn pushed_rows_do_not_wake_the_writer() {
+        let dir = scratch("wakes");
+        let mut t = Table::new(vec!["t".into(), "a".into()]);
+        t.stream_part(&dir, "p").expect("stream");
+        let started = Instant::now();
+        let n = 20_000;
+        for i in 0..n {
+            t.push(vec![i as f64, 0.5]);
+        }
+        let elapsed = started.elapsed();
+        let wakes = t.stream.as_ref().map_or(0, |s| s.wakes.load(Ordering::Relaxed));
+        // The writer's own periods while the rows were pushed, plus slack for a slow machine.
+        let periods = (elapsed.as_secs_f64() / FLUSH_EVERY.as_secs_f64()).ceil() as usize;
+        assert!(
+            wakes <= periods + 2,
+            "{wakes} writer wake-ups for {n} rows pushed in {elapsed:?} (periods: {periods})"
+        );
+        t.write_part(&dir, "p").expect("close");
+        let text = std::fs::read_to_string(dir.join("parts/p.csv")).expect("part");
+        assert_eq!(text.lines().count(), n + 1);
         let _ = std::fs::remove_dir_all(&dir);
     }
 

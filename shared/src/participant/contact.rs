@@ -100,6 +100,7 @@ pub(crate) fn run_contact_steps<M: ContactModel + ?Sized>(ctx: Context, model: &
             report(c.link, n, r)?;
             // Distributions for the recorder, after the result is out: off the step's path.
             if model.wants_distributions(n, steps) {
+                let mut sent = false;
                 for patch in 0..model.patch_count() {
                     let Ok(mut sample) = slices.loan() else {
                         break; // the recorder is behind: drop, never wait
@@ -109,8 +110,13 @@ pub(crate) fn run_contact_steps<M: ContactModel + ?Sized>(ctx: Context, model: &
                         sample.header.send_time_ns = monotonic_ns();
                         sample.contact = i as u32;
                         sample.patch = patch as u32;
-                        let _ = sample.send();
+                        sent |= sample.send().is_ok();
                     }
+                }
+                if sent {
+                    // The launcher sleeps between its rounds of watching: ring it so that
+                    // it writes the slices before the next ones come.
+                    c.link.ring_launcher()?;
                 }
             }
         }

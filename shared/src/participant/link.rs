@@ -213,6 +213,11 @@ impl Link {
     pub fn send_status(&self, kind: StatusKind, step: u64, message: &str) -> Result<(), SdkError> {
         let msg = Status::new(kind, self.ctx.run_id, self.ctx.role.code(), step, message);
         self.status.send_copy(msg).map_err(ipc("status send"))?;
+        self.ring_launcher()
+    }
+
+    /// Wakes the launcher (it sleeps between its rounds of watching).
+    pub(crate) fn ring_launcher(&self) -> Result<(), SdkError> {
         self.launcher_bell.notify().map_err(ipc("launcher notify"))?;
         Ok(())
     }
