@@ -437,17 +437,25 @@ fn assemble(checked: &Checked, run_dir: &Path, keep_parts: bool) -> anyhow::Resu
     }
     if let Ok(j) = joined.as_ref()
         && j.rows > 0
+        && let railcosim_vehicle::config::VehicleConfig::Coach(_) = &checked.vehicle
     {
-        if let railcosim_vehicle::config::VehicleConfig::Coach(_) = &checked.vehicle {
-            coach_results(&j.table, checked.run.duration, track_cant(&checked.track), &mut results);
-        }
-        if let Err(e) = plot_run(run_dir, &j.table) {
+        coach_results(&j.table, checked.run.duration, track_cant(&checked.track), &mut results);
+    }
+    // The run is over and its cores are free: the time-history plots and the patch maps are
+    // drawn side by side.
+    std::thread::scope(|scope| {
+        scope.spawn(|| {
+            if let Err(e) = plot_distributions(run_dir) {
+                eprintln!("warning: distribution plots of {}: {e:#}", run_dir.display());
+            }
+        });
+        if let Ok(j) = joined.as_ref()
+            && j.rows > 0
+            && let Err(e) = plot_run(run_dir, &j.table)
+        {
             eprintln!("warning: plots of {}: {e:#}", run_dir.display());
         }
-    }
-    if let Err(e) = plot_distributions(run_dir) {
-        eprintln!("warning: distribution plots of {}: {e:#}", run_dir.display());
-    }
+    });
     Ok(Assembled {
         joined,
         results,
