@@ -10,10 +10,12 @@
 //! |---|---|
 //! | vehicle | 0 |
 //! | track | 1 mod k |
-//! | contact i | i mod k |
+//! | contact i (wheelset i / 2, side i mod 2) | (i / 2 + i mod 2) mod k |
 //!
-//! On 2 CPUs that is the vehicle with contacts 0, 2, 4, 6 on the first, the track with 1, 3,
-//! 5, 7 on the second. Every participant built on the SDK pins itself when it opens its link
+//! On 2 CPUs that is the vehicle with contacts 0, 3, 4, 7 on the first, the track with 1, 2,
+//! 5, 6 on the second: each CPU has two left and two right wheels, one of each of the leading
+//! wheelset (a hunting coach loads the flange of one side at a time, and the flange contact
+//! costs the most; all left wheels on one CPU would give it the flanges of half a cycle). Every participant built on the SDK pins itself when it opens its link
 //! (the launcher passes its environment on); `bench coupling --pin` sets it for every
 //! transport it measures (docs/coupling.md has the figures). Any other value is an error
 //! naming the variable.
@@ -45,7 +47,7 @@ pub fn cpu_index(role: Role, k: usize) -> usize {
     match role {
         Role::Vehicle => 0,
         Role::Track => 1 % k,
-        Role::Contact(i) => i as usize % k,
+        Role::Contact(i) => (i as usize / 2 + i as usize % 2) % k,
     }
 }
 
@@ -101,6 +103,13 @@ mod tests {
         }
         assert_eq!(per_cpu, [5, 5]);
         assert_ne!(cpu_index(Role::Vehicle, 2), cpu_index(Role::Track, 2));
+        // Two left (even) and two right (odd) wheels per CPU, the leading pair split.
+        for cpu in 0..2 {
+            let mine: Vec<u8> = (0..8).filter(|&i| cpu_index(Role::Contact(i), 2) == cpu).collect();
+            assert_eq!(mine.iter().filter(|&&i| i % 2 == 0).count(), 2, "CPU {cpu}: {mine:?}");
+            assert_eq!(mine.iter().filter(|&&i| i % 2 == 1).count(), 2, "CPU {cpu}: {mine:?}");
+        }
+        assert_ne!(cpu_index(Role::Contact(0), 2), cpu_index(Role::Contact(1), 2));
         assert_eq!(cpu_index(Role::Track, 1), 0);
     }
 }
