@@ -8,6 +8,7 @@
 mod cache;
 mod cmd;
 mod contact_plot;
+mod keepers;
 mod plot;
 mod procset;
 mod progress;
