@@ -34,6 +34,8 @@ pub struct CentredResult {
     pub pmax_mpa: Option<f64>,
     pub normal_force_kn: Option<f64>,
     pub wall_time_s: f64,
+    /// The leading left wheel's profile over its rail with the patch (Figure 8).
+    pub geometry: Option<super::profiles::ContactGeometry>,
     /// Pressure, traction and power density maps of the patch (PNG), for the report.
     #[serde(skip)]
     pub figures: Vec<PathBuf>,
@@ -60,6 +62,7 @@ pub fn run(study: &Study, config: Config, dir: &Path) -> anyhow::Result<CentredR
         pmax_mpa: first("max_pmax_mpa"),
         normal_force_kn: first("max_normal_force_n").map(|f| f * 1e-3),
         wall_time_s: summary.wall_time_s,
+        geometry: super::profiles::read(dir),
         figures: ["pressure", "traction", "power"]
             .iter()
             .map(|k| dir.join("plots").join(format!("c0_{k}.png")))

@@ -7,7 +7,8 @@
 //! The nonlinear critical speed is bracketed by bisection between a speed at which the motion
 //! decays and one at which it hunts, to a stated resolution. It starts from the sweep: the
 //! slowest hunting speed there is the upper end; the lower end is the fastest decaying speed
-//! below it, or, if there is none, a speed well below (`--bisect-from-kmh`) that must decay.
+//! below it, or, if there is none, a speed well below (`--bisect-from-kmh`) that must decay —
+//! run only if the bisection never finds a decaying speed (otherwise that run is the lower end).
 //! Bisection assumes one transition in the bracket; a speed that hunts below one that decays
 //! (a hysteresis of the limit cycle) stays visible in the list of runs.
 
@@ -88,7 +89,8 @@ pub fn run(study: &Study, config: Config, kmh: f64, dir: &Path, sweep: bool) -> 
 pub type Bracket = [Option<f64>; 2];
 
 /// Brackets the critical speed to `resolution` km/h by bisection, starting from the runs
-/// `known` and running more with `run` (which returns the run at a speed). Returns the bracket.
+/// `known` and running more with `run` (which returns the run at a speed). Returns the bracket;
+/// both of its ends are runs (the lower one decaying, the upper one hunting).
 pub fn bisect(
     known: &mut Vec<HuntPoint>,
     from_kmh: f64,
@@ -107,26 +109,18 @@ pub fn bisect(
         let lo = known.iter().filter(valid).map(|p| p.kmh).reduce(f64::max);
         return Ok([lo, None]);
     };
-    let mut lo = match known
+    // The lower end: the fastest decaying run below `hi`, or `from_kmh`, taken as decaying
+    // until a run shows it: it is run only if every bisection step hunts (the bracket's lower
+    // end is then still `from_kmh`), otherwise the bracket's lower end is a decaying run anyway.
+    let (mut lo, mut lo_run) = match known
         .iter()
         .filter(valid)
         .filter(|p| !p.hunting && p.kmh < hi)
         .map(|p| p.kmh)
         .reduce(f64::max)
     {
-        Some(lo) => lo,
-        None if from_kmh < hi => {
-            let p = run(from_kmh)?;
-            let (hunts, failed) = (p.hunting, p.error.is_some());
-            known.push(p);
-            if failed {
-                return Ok([None, Some(hi)]);
-            }
-            if hunts {
-                return Ok([None, Some(from_kmh)]);
-            }
-            from_kmh
-        }
+        Some(lo) => (lo, true),
+        None if from_kmh < hi => (from_kmh, false),
         None => return Ok([None, Some(hi)]),
     };
     while hi - lo > resolution {
@@ -141,7 +135,18 @@ pub fn bisect(
         if hunts {
             hi = mid;
         } else {
-            lo = mid;
+            (lo, lo_run) = (mid, true);
+        }
+    }
+    if !lo_run {
+        let p = run(lo)?;
+        let (hunts, failed) = (p.hunting, p.error.is_some());
+        known.push(p);
+        if failed {
+            return Ok([None, Some(hi)]);
+        }
+        if hunts {
+            return Ok([None, Some(lo)]);
         }
     }
     Ok([Some(lo), Some(hi)])
@@ -188,6 +193,33 @@ mod tests {
         let (lo, hi) = (b[0].unwrap(), b[1].unwrap());
         assert!(lo < critical && critical <= hi && hi - lo <= 5.0, "{b:?}");
         assert!(runs <= 1 + bisection_runs(230.0, 5.0), "{runs} runs");
+    }
+
+    #[test]
+    fn the_start_speed_is_run_only_when_no_bisection_step_decays() {
+        let ran = |critical: f64| {
+            let mut known = vec![point(330.0, critical)];
+            let mut speeds = Vec::new();
+            let b = bisect(&mut known, 200.0, 10.0, |v| {
+                speeds.push(v);
+                Ok(point(v, critical))
+            })
+            .unwrap();
+            (b, speeds)
+        };
+        // A step decays: the lower end is that run, 200 km/h is never run.
+        let (b, speeds) = ran(262.0);
+        assert!(!speeds.contains(&200.0), "{speeds:?}");
+        let (lo, hi) = (b[0].unwrap(), b[1].unwrap());
+        assert!(lo < 262.0 && 262.0 <= hi && hi - lo <= 10.0, "{b:?}");
+        assert!(speeds.contains(&lo) && speeds.contains(&hi), "{b:?} {speeds:?}");
+        assert_eq!(speeds.len() as u64, bisection_runs(130.0, 10.0));
+        // Every step hunts: 200 km/h is run last and decides.
+        let (b, speeds) = ran(203.0);
+        assert_eq!(speeds.last(), Some(&200.0));
+        assert_eq!(b[0], Some(200.0));
+        let (b, _) = ran(150.0);
+        assert_eq!(b, [None, Some(200.0)]);
     }
 
     #[test]

@@ -5,8 +5,8 @@
 //! Every run is an ordinary run folder under the study's folder (`<config>/centred`,
 //! `<config>/hunting-<v>kmh`), so each can be opened, plotted or re-run on its own. All
 //! configurations are checked (scenario keys) before the first run starts. The runs go one
-//! after the other unless `--jobs N` lets N runs of a sweep go at once (a run is already ten
-//! processes; on 2 cores measure before choosing it).
+//! after the other unless `--jobs N` lets N configurations go at once, each one run at a time
+//! (a run is already ten processes; on 2 cores measure before choosing it).
 //!
 //! Rooms: [`config`] (the configurations as scenario keys), [`centred`] and [`hunting`] (one
 //! run each and what is read from it; the bisection), [`paper`] (the paper's figures),
@@ -16,6 +16,7 @@ pub mod centred;
 pub mod config;
 pub mod hunting;
 pub mod paper;
+pub mod profiles;
 pub mod report;
 pub mod shifts;
 
@@ -55,7 +56,7 @@ pub struct Kaiser2012Args {
     /// hunting and the BEM for the short centred runs).
     #[arg(long, value_parser = ["bem", "fastsim"])]
     pub contact: Option<String>,
-    /// Hunting speeds in km/h as FROM:TO:STEP (default 330:400:10, the paper's; --quick 330:400:35).
+    /// Hunting speeds in km/h as FROM:TO:STEP (default 330:400:10, the paper's; --quick 330:400:70).
     #[arg(long)]
     pub speeds_kmh: Option<String>,
     /// Simulated time of each hunting run, s (default 10; --quick 3).
@@ -68,13 +69,15 @@ pub struct Kaiser2012Args {
     #[arg(long, default_value = "RR,FR,RF,FF")]
     pub configs: String,
     /// Where the bisection of the critical speed starts when the sweep has no decaying speed
-    /// below its slowest hunting one, km/h.
-    #[arg(long, default_value_t = 150.0)]
-    pub bisect_from_kmh: f64,
-    /// Width to which the critical speed is bracketed, km/h (default 5; --quick 20).
+    /// below its slowest hunting one, km/h (default 150; --quick 200). It must decay; it is run
+    /// only if no bisection step decays.
+    #[arg(long)]
+    pub bisect_from_kmh: Option<f64>,
+    /// Width to which the critical speed is bracketed, km/h (default 5; --quick 10).
     #[arg(long)]
     pub resolution_kmh: Option<f64>,
-    /// Runs of a sweep that go at the same time (1 to 4; each run is ten processes).
+    /// Configurations that run at the same time, each its own sequence of runs (1 to 4; each
+    /// run is ten processes: measure before choosing more than 1 on 2 cores, docs/study.md).
     #[arg(long, default_value_t = 1)]
     pub jobs: usize,
     /// Print results.json on stdout at the end.
@@ -110,7 +113,7 @@ impl Study {
         let speeds = a
             .speeds_kmh
             .clone()
-            .unwrap_or_else(|| if a.quick { "330:400:35" } else { "330:400:10" }.to_string());
+            .unwrap_or_else(|| if a.quick { "330:400:70" } else { "330:400:10" }.to_string());
         let speeds_kmh = crate::range::parse(&speeds, "--speeds-kmh", 100)?;
         if let Some(v) = speeds_kmh.iter().find(|v| !(**v >= 10.0 && **v <= 600.0)) {
             bail!("--speeds-kmh: {v} km/h is out of range (expected 10 to 600 km/h)");
@@ -123,15 +126,13 @@ impl Study {
         if !(0.005..=20.0).contains(&centred_duration_s) {
             bail!("--centred-duration {centred_duration_s} s is out of range (expected 0.005 to 20 s)");
         }
-        let resolution_kmh = a.resolution_kmh.unwrap_or(if a.quick { 20.0 } else { 5.0 });
+        let resolution_kmh = a.resolution_kmh.unwrap_or(if a.quick { 10.0 } else { 5.0 });
         if !(1.0..=100.0).contains(&resolution_kmh) {
             bail!("--resolution-kmh {resolution_kmh} is out of range (expected 1 to 100 km/h)");
         }
-        if !(10.0..=600.0).contains(&a.bisect_from_kmh) {
-            bail!(
-                "--bisect-from-kmh {} is out of range (expected 10 to 600 km/h)",
-                a.bisect_from_kmh
-            );
+        let bisect_from_kmh = a.bisect_from_kmh.unwrap_or(if a.quick { 200.0 } else { 150.0 });
+        if !(10.0..=600.0).contains(&bisect_from_kmh) {
+            bail!("--bisect-from-kmh {bisect_from_kmh} is out of range (expected 10 to 600 km/h)");
         }
         Ok(Study {
             centred_contact,
@@ -140,7 +141,7 @@ impl Study {
             hunting_duration_s,
             speeds_kmh,
             resolution_kmh,
-            bisect_from_kmh: a.bisect_from_kmh,
+            bisect_from_kmh,
             bar: ProgressBar::hidden(),
         })
     }
@@ -228,48 +229,7 @@ fn kaiser2012(a: &Kaiser2012Args) -> anyhow::Result<()> {
         crate::progress::RateFrom::Now,
         false,
     );
-    let mut out = BTreeMap::new();
-    for &c in &configs {
-        let dir = root.join(c.name());
-        let centred = centred::run(&study, c, &dir.join("centred"))?;
-        let mut points = Vec::new();
-        for &v in &study.speeds_kmh {
-            if crate::procset::interrupted() {
-                break;
-            }
-            points.push(hunting::run(
-                &study,
-                c,
-                v,
-                &dir.join(format!("hunting-{v:.0}kmh")),
-                true,
-            )?);
-        }
-        let lowest = points.iter().filter(|p| p.hunting).map(|p| p.kmh).reduce(f64::min);
-        let bracket = if crate::procset::interrupted() {
-            [None, None]
-        } else {
-            hunting::bisect(&mut points, study.bisect_from_kmh, study.resolution_kmh, |v| {
-                hunting::run(&study, c, v, &dir.join(format!("hunting-{v:.0}kmh")), false)
-            })?
-        };
-        points.sort_by(|a, b| a.kmh.total_cmp(&b.kmh));
-        out.insert(
-            c.name(),
-            ConfigResult {
-                description: c.description(),
-                centred,
-                hunting: HuntingResult {
-                    lowest_hunting_speed_kmh: lowest,
-                    critical_speed_kmh: bracket,
-                    speeds: points,
-                },
-            },
-        );
-        if crate::procset::interrupted() {
-            break;
-        }
-    }
+    let out = run_configs(&study, &configs, &root, a.jobs)?;
     study.bar.set_message("contact against the lateral shift (Figure 14)");
     let load = out
         .values()
@@ -309,6 +269,90 @@ fn kaiser2012(a: &Kaiser2012Args) -> anyhow::Result<()> {
         bail!("study interrupted; the finished runs are kept in {}", root.display());
     }
     Ok(())
+}
+
+/// Runs every configuration, `jobs` configurations at a time (each its own thread running its
+/// centred run, sweep and bisection one after the other). Stops at the first error.
+fn run_configs(
+    study: &Study,
+    configs: &[Config],
+    root: &Path,
+    jobs: usize,
+) -> anyhow::Result<BTreeMap<&'static str, ConfigResult>> {
+    let out = std::sync::Mutex::new(BTreeMap::new());
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let failed = std::sync::atomic::AtomicBool::new(false);
+    let worker = || -> anyhow::Result<()> {
+        loop {
+            if crate::procset::interrupted() || failed.load(std::sync::atomic::Ordering::SeqCst) {
+                return Ok(());
+            }
+            let k = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+            let Some(&c) = configs.get(k) else {
+                return Ok(());
+            };
+            match run_config(study, c, &root.join(c.name())) {
+                Ok(r) => {
+                    out.lock()
+                        .map_err(|_| anyhow::anyhow!("a study thread panicked"))?
+                        .insert(c.name(), r);
+                }
+                Err(e) => {
+                    failed.store(true, std::sync::atomic::Ordering::SeqCst);
+                    return Err(e.context(format!("configuration {}", c.name())));
+                }
+            }
+        }
+    };
+    let jobs = jobs.clamp(1, configs.len().max(1));
+    if jobs == 1 {
+        worker()?;
+    } else {
+        std::thread::scope(|s| -> anyhow::Result<()> {
+            let handles: Vec<_> = (0..jobs).map(|_| s.spawn(worker)).collect();
+            for h in handles {
+                h.join().map_err(|_| anyhow::anyhow!("a study thread panicked"))??;
+            }
+            Ok(())
+        })?;
+    }
+    out.into_inner().map_err(|_| anyhow::anyhow!("a study thread panicked"))
+}
+
+/// One configuration: centred running, the sweep, the bisection of the critical speed.
+fn run_config(study: &Study, c: Config, dir: &Path) -> anyhow::Result<ConfigResult> {
+    let centred = centred::run(study, c, &dir.join("centred"))?;
+    let mut points = Vec::new();
+    for &v in &study.speeds_kmh {
+        if crate::procset::interrupted() {
+            break;
+        }
+        points.push(hunting::run(
+            study,
+            c,
+            v,
+            &dir.join(format!("hunting-{v:.0}kmh")),
+            true,
+        )?);
+    }
+    let lowest = points.iter().filter(|p| p.hunting).map(|p| p.kmh).reduce(f64::min);
+    let bracket = if crate::procset::interrupted() {
+        [None, None]
+    } else {
+        hunting::bisect(&mut points, study.bisect_from_kmh, study.resolution_kmh, |v| {
+            hunting::run(study, c, v, &dir.join(format!("hunting-{v:.0}kmh")), false)
+        })?
+    };
+    points.sort_by(|a, b| a.kmh.total_cmp(&b.kmh));
+    Ok(ConfigResult {
+        description: c.description(),
+        centred,
+        hunting: HuntingResult {
+            lowest_hunting_speed_kmh: lowest,
+            critical_speed_kmh: bracket,
+            speeds: points,
+        },
+    })
 }
 
 /// A number with `digits` decimals, or "–" for none.

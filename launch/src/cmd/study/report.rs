@@ -1,6 +1,7 @@
 //! The study's report: one self-contained `report.html` (figures embedded as PNG data), the
 //! table *paper vs railcosim* with the difference of every compared figure, and the figures
-//! `phase_portraits.png` (one panel per configuration, Kaiser 2012 Figure 13) and
+//! `contact_geometry.png` (profiles and patch at the end of centred running, Kaiser 2012
+//! Figure 8), `phase_portraits.png` (one panel per configuration, Figure 13) and
 //! `amplitudes.png` (limit-cycle amplitude against speed) beside it.
 
 use std::fmt::Write as _;
@@ -89,6 +90,7 @@ pub fn write(root: &Path, r: &StudyResults) -> anyhow::Result<PathBuf> {
         );
     }
     h.push_str("</table>");
+    geometry_section(&mut h, root, r);
     for (name, c) in &r.configurations {
         if c.centred.figures.is_empty() {
             continue;
@@ -147,6 +149,76 @@ pub fn write(root: &Path, r: &StudyResults) -> anyhow::Result<PathBuf> {
     let path = root.join("report.html");
     std::fs::write(&path, h)?;
     Ok(path)
+}
+
+/// The contact geometry at the end of centred running (Figure 8): per configuration the
+/// leading left wheel's profile over its rail with the patch, and the vertical gap between the
+/// profiles across the head, all configurations in one chart.
+fn geometry_section(h: &mut String, root: &Path, r: &StudyResults) {
+    let drawn: Vec<(&str, &super::profiles::ContactGeometry)> = r
+        .configurations
+        .iter()
+        .filter_map(|(n, c)| Some((*n, c.centred.geometry.as_ref()?)))
+        .collect();
+    if drawn.is_empty() {
+        return;
+    }
+    h.push_str(
+        "<h3>Contact geometry at the end of centred running (leading left wheel; Figure 8)</h3>\
+         <p>Track cross-section, lateral position from the rail's nominal centre line (positive to \
+         the field side). The rail is moved by its recorded displacement and head roll, the wheel \
+         placed by the wheelset's lateral position and roll with the rim section turned by its \
+         elastic rotation (flexible wheelsets; the rim's elastic translation is not recorded) and \
+         lowered onto the rail. The patch: the elements with pressure along its lateral axis.</p>\
+         <table><tr><th>configuration</th><th>y<sub>ws</sub> (mm)</th><th>wheelset roll (mrad)</th>\
+         <th>rim roll (mrad)</th><th>rail head roll (mrad)</th><th>contact point (mm)</th>\
+         <th>patch from / to (mm)</th><th>contact angle (mrad)</th></tr>",
+    );
+    for (name, g) in &drawn {
+        let _ = write!(
+            h,
+            "<tr><td>{name}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td><td>{:+.2}</td>\
+             <td>{:+.2} / {:+.2}</td><td>{:.2}</td></tr>",
+            g.ws_y_mm,
+            g.ws_roll_mrad,
+            g.rim_roll_mrad,
+            g.rail_roll_mrad,
+            g.contact_position_mm,
+            g.patch_extent_mm[0],
+            g.patch_extent_mm[1],
+            g.contact_angle_mrad
+        );
+    }
+    h.push_str("</table>");
+    let mut charts: Vec<Chart> = drawn
+        .iter()
+        .map(|(name, g)| {
+            let [lo, hi] = g.patch_extent_mm;
+            let patch: Vec<(f64, f64)> = g.rail.iter().copied().filter(|p| p.0 >= lo && p.0 <= hi).collect();
+            let mut chart = Chart::new(format!("{name}: profiles and patch"), "y (mm)", "z (mm)")
+                .with(Series::line("rail 60E1", g.rail.clone()).with_colour(5))
+                .with(Series::line("wheel S1002", g.wheel.clone()).with_colour(0))
+                .with(Series::points("patch", patch).with_colour(1));
+            chart.equal_aspect = true;
+            chart
+        })
+        .collect();
+    let mut gap = Chart::new(
+        "Vertical gap between the profiles across the head",
+        "y (mm)",
+        "gap (mm)",
+    );
+    for (k, (name, g)) in drawn.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = g.gap.iter().copied().filter(|p| p.1 <= 0.1).collect();
+        gap = gap.with(Series::line(*name, pts).with_colour(k));
+    }
+    charts.push(gap);
+    let fig = root.join("contact_geometry.png");
+    if panels(&fig, &charts, 2, (620, 440)).is_ok() {
+        h.push_str("<p>");
+        img(h, &fig, 1240);
+        h.push_str("</p>");
+    }
 }
 
 /// Contact position and pressure against y_ws (Figure 14).
