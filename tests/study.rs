@@ -1,7 +1,8 @@
 //! `railcosim study kaiser2012` end to end on one configuration with the coarsest settings
 //! (RR: a centred run, two hunting speeds and one bisection step): the report is one file with
 //! its figures embedded and the paper table, `results.json` has the documented shape, and the
-//! hunting figures are the coach's (a limit cycle at 400 km/h, the critical speed below it).
+//! hunting figures are the coach's (a limit cycle at 400 km/h, the critical speed below it,
+//! bracketed by two runs), and the contact geometry of Figure 8 is on the rail head.
 
 use railcosim_tests::{railcosim, scratch};
 
@@ -23,6 +24,8 @@ fn a_coarse_rr_study_writes_report_and_results() {
             "330:400:70",
             "--resolution-kmh",
             "100",
+            "--bisect-from-kmh",
+            "150",
             "--force",
             "--out",
         ])
@@ -46,15 +49,33 @@ fn a_coarse_rr_study_writes_report_and_results() {
     let at = |v: f64| speeds.iter().find(|s| s["kmh"].as_f64() == Some(v)).unwrap();
     // At 400 km/h the coach hunts flange to flange: past the flange clearance (about 7 mm)
     // by the lateral deflection of the rigid-rails body under the flange force (9.28 mm,
-    // pinned by the in-process test coach_fastsim over longer runs); the bisection starts at
-    // 150 km/h, where the disturbance decays.
+    // pinned by the in-process test coach_fastsim over longer runs).
     assert_eq!(at(400.0)["hunting"], true);
     let a = at(400.0)["amplitude_mm"].as_f64().unwrap();
     assert!(a > 6.5 && a < 11.0, "amplitude {a} mm");
-    assert_eq!(at(150.0)["hunting"], false);
+    // The bisection from 150 km/h: its first step, 240 km/h, decays (the coach hunts from
+    // about 260 km/h), so the bracket's lower end is that run and 150 km/h is never run.
     let b = hunting["critical_speed_kmh"].as_array().unwrap();
     let (lo, hi) = (b[0].as_f64().unwrap(), b[1].as_f64().unwrap());
     assert!(lo >= 150.0 && lo < hi && hi <= 400.0, "{b:?}");
+    assert_eq!(at(lo)["hunting"], false, "the lower end is a decaying run");
+    assert_eq!(at(hi)["hunting"], true, "the upper end is a hunting run");
+    assert!(
+        speeds.iter().all(|s| s["kmh"].as_f64() != Some(150.0)),
+        "150 km/h is not run"
+    );
+    // Figure 8: the leading left wheel's patch at the end of centred running lies on the
+    // rail head, near its centre line, and the rigid wheelset's rim turns with the wheelset.
+    let g = &centred["geometry"];
+    let p = g["contact_position_mm"].as_f64().unwrap();
+    assert!(p.abs() < 15.0, "{g}");
+    let [from, to] = [
+        g["patch_extent_mm"][0].as_f64().unwrap(),
+        g["patch_extent_mm"][1].as_f64().unwrap(),
+    ];
+    assert!(from < p && p < to && to - from < 40.0, "{g}");
+    assert_eq!(g["rim_roll_mrad"], g["ws_roll_mrad"]);
+    assert!(html.contains("Figure 8"));
     assert_eq!(r["paper"]["rim_rail_angle_mrad"]["RR"], 25.0);
 }
 
