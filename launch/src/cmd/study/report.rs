@@ -440,7 +440,11 @@ fn comparison(h: &mut String, r: &StudyResults) {
          runs roll freely (the creepages follow from the motion), the paper's patches have a \
          prescribed spin; the power density maxima scale with the slip. (3) Contact model: the \
          runs' contact model is in the settings above (FASTSIM's parabolic pressure on one \
-         equivalent ellipse has no two pressure maxima).</p>",
+         equivalent ellipse has no two pressure maxima). (4) Where FR hunts above RR: the wheel \
+         load cambers the flexible wheel's rim (about 0.8 mrad, the rim–rail angles above), which \
+         moves the centred contact toward the field side (Figure 8) and lowers the small-amplitude \
+         equivalent conicity of S1002 on 60E1 1:40 (0.59 to 0.35 at 0.5 mm); a rigid coach on rails \
+         inclined 0.8 mrad more also decays where RR hunts (docs/study.md).</p>",
     );
 }
 
