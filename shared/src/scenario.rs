@@ -324,7 +324,11 @@ impl Section<'_> {
             return Ok(default);
         };
         match value {
-            toml::Value::Integer(i) if *i >= min as i64 && *i <= max as i64 => Ok(*i as usize),
+            // Compared as u64 (a TOML integer is an i64; `max as i64` would wrap for
+            // usize::MAX and refuse every value).
+            toml::Value::Integer(i) if u64::try_from(*i).is_ok_and(|u| u >= min as u64 && u <= max as u64) => {
+                Ok(*i as usize)
+            }
             toml::Value::Integer(i) => Err(self.error(
                 key,
                 format!("{i} is out of range: expected an integer in [{min}, {max}]"),
@@ -522,6 +526,19 @@ mod tests {
         assert_eq!(e.key, "run.transport");
         let msg = e.to_string();
         assert!(msg.contains("iceoryx2-events-once") && msg.contains("s.toml"), "{msg}");
+    }
+
+    /// Integer keys up to usize::MAX take every non-negative value and refuse negative ones
+    /// (`contact.record_every` was refused for every value when `max as i64` wrapped to −1).
+    #[test]
+    fn an_unbounded_integer_key_takes_any_non_negative_value() {
+        let doc = ScenarioDoc::parse("[contact]\nevery = 10\nlimit = 7\nnegative = -1\n", "s.toml").unwrap();
+        let c = doc.section("contact");
+        assert_eq!(c.usize("every", 0, 0, usize::MAX).unwrap(), 10);
+        assert_eq!(c.usize("missing", 3, 0, usize::MAX).unwrap(), 3);
+        assert!(c.usize("negative", 0, 0, usize::MAX).is_err());
+        let e = c.usize("limit", 0, 0, 5).unwrap_err();
+        assert!(e.to_string().contains("7 is out of range"), "{e}");
     }
 
     #[test]
