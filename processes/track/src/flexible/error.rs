@@ -16,4 +16,10 @@ pub enum FlexibleError {
         "flexible track: the rail modes are of a ring of {modes_m} m, the track's is {track_m} m (sleepers × spacing)"
     )]
     RingMismatch { modes_m: f64, track_m: f64 },
+    /// A Bloch block's step matrix is not real after its phase scaling (the pads' Gauss points
+    /// or the modes' phases are not symmetric as [`super::integrate`] assumes).
+    #[error(
+        "flexible track: block {block}'s step matrix is not real after the phase scaling (imaginary part {ratio:e} of its largest entry)"
+    )]
+    NotRealBlock { block: usize, ratio: f64 },
 }

@@ -29,11 +29,32 @@
 //!
 //! one product by S⁻¹ per block for the free part and one by its rail columns for the loads
 //! at t + h (z_{n+1} = y + S⁻¹ f_{n+1}). Exact algebra: the two forms differ by round-off
-//! (test `one_product_step_is_the_two_product_step`). S⁻¹ is kept column-major with its real
-//! and imaginary parts apart, its columns padded with zero rows to a multiple of 4, and the
-//! products run down its columns (each row's sum in the columns' order, as row by row), eight
-//! rows' sums in registers at a time (with AVX where the processor has it, checked at run
-//! time).
+//! (test `one_product_step_is_the_two_product_step`).
+//!
+//! # S⁻¹ real and half
+//!
+//! S is Hermitian, and more: with the phase scaling D = diag(d), d = i on the *odd* unknowns
+//! and 1 on the others, R = D^H S D is real symmetric. The odd unknowns are the Bloch sleeper's
+//! X, θ_y, θ_z and the axial waves at c = 0. Why: the waves' ψ are (−i sgn(c) U, V, W) with U,
+//! V, W real ([`super::ring`]), and each pad is sampled at Gauss points ±ξ with equal weights
+//! about the sleeper, so Σ e^{i(κ_j − κ_i)ξ} is real and Σ ξ e^{−iκξ} imaginary. A wave–wave
+//! entry is then real (U U or V V, W W products times the real sum); a wave's coupling to the
+//! sleeper's Y, Z, θ_x real (V, W times the real sum), to X imaginary (−i U times the real sum)
+//! and to θ_y, θ_z imaginary (the lever ξ along the track: V, W times the imaginary sum, or
+//! −i U times a real lever); sleeper–sleeper entries real; the axial wave at c = 0 (U real)
+//! the other way round, hence odd. The construction checks it: the largest imaginary part of
+//! D^H S D must be round-off (≤ 1e-12 of its largest entry), else
+//! [`FlexibleError::NotRealBlock`]. So S⁻¹ = D R⁻¹ D^H with R⁻¹ real symmetric, inverted once
+//! by a real LU and kept packed: its diagonal, then each column's strict lower part padded with
+//! zeros to a multiple of 4 ([`pack_symmetric`]); the entry below the diagonal is the mean of
+//! the LU inverse's (i, j) and (j, i). A quarter of the bytes of the complex S⁻¹ (a block of 28
+//! unknowns: 3.5 kB instead of 12.5 kB, the ring's 65 integrated blocks 0.25 MB instead of
+//! 0.8 MB) and a quarter of the multiplications (a real matrix times a complex vector: two real
+//! products sharing the matrix's loads). The products apply D^H and D by exchanging the odd
+//! rows' real and imaginary parts. This changes the results by round-off against the complex
+//! LU's S⁻¹ (test `packed_inverse_is_the_lu_inverse`: entries within 2e-16 of the block's
+//! largest, S S⁻¹ = I to 1e-15; `one_product_step_is_the_two_product_step` steps against the
+//! complex LU's S⁻¹).
 //!
 //! Wheels move along the ring (x = x₀ + v t, any x, wrapped by the periodicity): a force F on
 //! rail r's head at x enters every mode as ψ̄ · R_rᵀ F e^{−iκx}/√l_R; the head's displacement and
@@ -82,12 +103,14 @@ struct TBlock {
     /// [`TimeTrack::pose_of`]): u_x = a_re + i a_im, u_y, u_z, θ_x real, θ_y = −iκ u_z, θ_z = iκ u_y;
     /// stored as [a_re, a_im, u_y, u_z, θ_x, κ u_y, κ u_z].
     coef: [Vec<[f64; 7]>; 2],
-    /// S⁻¹ column-major, real and imaginary parts apart, its columns padded with zero rows to
-    /// `ld` = n rounded up to a multiple of 4 (column j at j ld .. (j + 1) ld): the step's
-    /// products run down the columns four rows at a time.
-    ld: usize,
-    sinv_re: Vec<f64>,
-    sinv_im: Vec<f64>,
+    /// S⁻¹ = D R⁻¹ D^H (module docs, "S⁻¹ real and half"): R⁻¹ real symmetric, packed
+    /// ([`pack_symmetric`]), and the odd unknowns (those D takes as i) in increasing order.
+    sinv: Vec<f64>,
+    odd: Vec<usize>,
+    /// S⁻¹ from the complex LU of S, row-major n × n: the reference the packed S⁻¹ is tested
+    /// against.
+    #[cfg(test)]
+    sinv_lu: Vec<c64>,
     /// C, row-major n × n (for the reference step of the tests and the consistent start).
     c: Vec<c64>,
     /// D = C − c_p K (module docs, "One product per step"): its diagonal on the rail rows and
@@ -182,7 +205,35 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
                 }
                 v
             });
-            let sinv = s_eff.partial_piv_lu().solve(Mat::<c64>::identity(n, n));
+            // The phase scaling D (module docs, "S⁻¹ real and half"): R = D^H S D is real.
+            let odd: Vec<usize> = (0..n)
+                .filter(|&i| {
+                    if i < 2 * nb {
+                        track.waves[blk.waves[i % nb]].axial
+                    } else {
+                        ODD_SLEEPER_DOF.contains(&(i - 2 * nb))
+                    }
+                })
+                .collect();
+            let mut is_odd = vec![false; n];
+            odd.iter().for_each(|&i| is_odd[i] = true);
+            let (mut largest, mut imag) = (0.0f64, 0.0f64);
+            let mut r = Mat::<f64>::zeros(n, n);
+            for i in 0..n {
+                for j in 0..n {
+                    let v = scale(is_odd[i], is_odd[j], s_eff[(i, j)]);
+                    largest = largest.max(v.norm());
+                    imag = imag.max(v.im.abs());
+                    r[(i, j)] = v.re;
+                }
+            }
+            if imag.is_nan() || imag > REAL_TOLERANCE * largest {
+                return Err(FlexibleError::NotRealBlock {
+                    block: b,
+                    ratio: imag / largest,
+                });
+            }
+            let rinv = r.partial_piv_lu().solve(Mat::<f64>::identity(n, n));
             // D = C − c_p K: the rails' own damping less c_p ω² on their diagonal, the
             // ballast's (c_b − c_p) K_b on the sleeper's; the pads' part of C is c_p K exactly.
             let gamma = 1.0 + cp * 2.0 / h;
@@ -227,9 +278,13 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
                 pose,
                 cidx,
                 coef,
-                ld: n.next_multiple_of(4),
-                sinv_re: padded(&sinv, |v| v.re),
-                sinv_im: padded(&sinv, |v| v.im),
+                sinv: pack_symmetric(&rinv),
+                odd,
+                #[cfg(test)]
+                sinv_lu: {
+                    let lu = s_eff.partial_piv_lu().solve(Mat::<c64>::identity(n, n));
+                    (0..n * n).map(|ij| lu[(ij / n, ij % n)]).collect()
+                },
                 d_rail,
                 d_sleeper,
                 c: (0..n * n).map(|ij| c[(ij / n, ij % n)]).collect(),
@@ -244,7 +299,8 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
             });
         }
         let gamma = 1.0 + cp * 2.0 / h;
-        let largest = blocks.iter().map(|b| b.ld).max().unwrap_or(0);
+        // The packed products read and write up to 3 rows past n (zero padding).
+        let largest = blocks.iter().map(|b| b.n + 4).max().unwrap_or(0);
         let cidx = blocks.iter().flat_map(|b| b.cidx.iter().copied()).collect();
         Ok(TimeTrack {
             track,
@@ -406,7 +462,7 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
             let nr = n - 6;
             // v = a₂ z + ż, g = M (u − β v) + D v / γ (the rails' D diagonal, the sleeper's
             // 6 × 6 below).
-            let (g_re, g_im) = (&mut g_re[..n], &mut g_im[..n]);
+            let (g_re, g_im) = (&mut g_re[..n + 4], &mut g_im[..n + 4]);
             let rows = (blk.z.iter().zip(&blk.zd).zip(&blk.zdd))
                 .zip(blk.m.iter().zip(blk.v.iter_mut()))
                 .zip(g_re.iter_mut().zip(g_im.iter_mut()));
@@ -430,9 +486,18 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
                 g_re[nr + a] += g.re;
                 g_im[nr + a] += g.im;
             }
-            acc_re[..blk.ld].fill(0.0);
-            acc_im[..blk.ld].fill(0.0);
-            gaxpy(blk.ld, n, &blk.sinv_re, &blk.sinv_im, g_re, g_im, acc_re, acc_im);
+            // y = (c_p/γ) v + D R (D^H g).
+            for &i in &blk.odd {
+                (g_re[i], g_im[i]) = (g_im[i], -g_re[i]);
+            }
+            g_re[n..].fill(0.0);
+            g_im[n..].fill(0.0);
+            acc_re[..n + 4].fill(0.0);
+            acc_im[..n + 4].fill(0.0);
+            sym_gaxpy(n, n, &blk.sinv, g_re, g_im, acc_re, acc_im);
+            for &i in &blk.odd {
+                (acc_re[i], acc_im[i]) = (-acc_im[i], acc_re[i]);
+            }
             for ((y, v), (ar, ai)) in blk.y.iter_mut().zip(&blk.v).zip(acc_re.iter().zip(acc_im.iter())) {
                 *y = *v * cg + c64::new(*ar, *ai);
             }
@@ -462,7 +527,7 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
             for i in 0..n {
                 let mut acc = c64::new(0.0, 0.0);
                 for (j, y) in r0.iter().enumerate() {
-                    acc += blk.sinv(i, j) * y;
+                    acc += blk.sinv_lu[i * n + j] * y;
                 }
                 blk.y[i] = acc;
             }
@@ -518,16 +583,26 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
         for blk in &mut self.blocks {
             let n = blk.n;
             let nr = 2 * blk.waves.len();
-            // f_next lives on the rail rows only: the first nr columns of S⁻¹.
+            // f_next lives on the rail rows only: the first nr columns of R⁻¹. In D^H's frame:
+            // D^H z = D^H y + R⁻¹ D^H f.
             for ((f, r), i) in blk.f_next[..nr].iter().zip(f_re.iter_mut()).zip(f_im.iter_mut()) {
                 *r = f.re;
                 *i = f.im;
             }
+            f_re[nr..n + 4].fill(0.0);
+            f_im[nr..n + 4].fill(0.0);
             for ((y, r), i) in blk.y.iter().zip(acc_re.iter_mut()).zip(acc_im.iter_mut()) {
                 *r = y.re;
                 *i = y.im;
             }
-            gaxpy(blk.ld, nr, &blk.sinv_re, &blk.sinv_im, f_re, f_im, acc_re, acc_im);
+            for &i in &blk.odd {
+                (f_re[i], f_im[i]) = (f_im[i], -f_re[i]);
+                (acc_re[i], acc_im[i]) = (acc_im[i], -acc_re[i]);
+            }
+            sym_gaxpy(n, nr, &blk.sinv, f_re, f_im, acc_re, acc_im);
+            for &i in &blk.odd {
+                (acc_re[i], acc_im[i]) = (-acc_im[i], acc_re[i]);
+            }
             let rows = (blk.z.iter_mut().zip(blk.zd.iter_mut()).zip(blk.zdd.iter_mut()))
                 .zip(acc_re[..n].iter().zip(&acc_im[..n]));
             for (((z, zd), zdd), (ar, ai)) in rows {
@@ -539,6 +614,67 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
             }
         }
         self.t += self.h;
+    }
+
+    /// [`TimeTrack::end_step`] with the complex LU's S⁻¹ in plain complex sums: the reference
+    /// the packed S⁻¹'s step is tested against.
+    #[cfg(test)]
+    pub(super) fn end_step_reference(&mut self, loads: &[HeadLoad]) {
+        for blk in &mut self.blocks {
+            blk.f_next.iter_mut().for_each(|v| *v = c64::new(0.0, 0.0));
+        }
+        let (mut tab, mut hs) = (vec![], vec![]);
+        for w in loads {
+            self.head_shapes(w.x, &mut tab, &mut hs);
+            self.add_load(w.rail, &hs, &w.load, true);
+        }
+        let h = self.h;
+        let (a0, a1) = (4.0 / (h * h), 4.0 / h);
+        for blk in &mut self.blocks {
+            let n = blk.n;
+            for i in 0..n {
+                let mut acc = blk.y[i];
+                for j in 0..n {
+                    acc += blk.sinv_lu[i * n + j] * blk.f_next[j];
+                }
+                let znew = (acc - blk.z[i]) * a0 - blk.zd[i] * a1 - blk.zdd[i];
+                blk.zd[i] += (blk.zdd[i] + znew) * (h / 2.0);
+                blk.zdd[i] = znew;
+                blk.z[i] = acc;
+            }
+        }
+        self.t += self.h;
+    }
+
+    /// The largest difference between the packed S⁻¹ and the complex LU's over the blocks,
+    /// relative to each block's largest entry, and the largest of |S S⁻¹ − I| with the packed
+    /// S⁻¹ (S = K + a₂ C + a₀ M from the blocks' K, C and M).
+    #[cfg(test)]
+    pub(super) fn packed_inverse_error(&self) -> (f64, f64) {
+        let (a0, a2) = (4.0 / (self.h * self.h), 2.0 / self.h);
+        let (mut vs_lu, mut identity) = (0.0f64, 0.0f64);
+        for blk in &self.blocks {
+            let n = blk.n;
+            let big = blk.sinv_lu.iter().map(|v| v.norm()).fold(0.0, f64::max);
+            for i in 0..n {
+                for j in 0..n {
+                    vs_lu = vs_lu.max((blk.sinv(i, j) - blk.sinv_lu[i * n + j]).norm() / big);
+                    let mut e = c64::new(0.0, 0.0);
+                    for k in 0..n {
+                        let mut sik = blk.k[(i, k)] + blk.c[i * n + k] * a2;
+                        if i == k {
+                            sik += a0 * blk.m[i];
+                        }
+                        e += sik * blk.sinv(k, j);
+                    }
+                    if i == j {
+                        e -= 1.0;
+                    }
+                    identity = identity.max(e.norm());
+                }
+            }
+        }
+        (vs_lu, identity)
     }
 
     /// Pose of rail r's head (as [`TimeTrack::pose`]) for its shapes.
@@ -1043,135 +1179,162 @@ fn add_group_body(blocks: &mut [TBlock], grp: &Group, q: &[[f64; LANES]; 6], use
 }
 
 impl TBlock {
-    /// Entry (i, j) of S⁻¹.
+    /// Entry (i, j) of S⁻¹ = D R⁻¹ D^H from the packed R⁻¹: d_i conj(d_j) R⁻¹_ij with d = i on
+    /// the odd unknowns, 1 on the others.
     fn sinv(&self, i: usize, j: usize) -> c64 {
-        c64::new(self.sinv_re[j * self.ld + i], self.sinv_im[j * self.ld + i])
+        let v = packed_at(&self.sinv, self.n, i, j);
+        match (self.odd.binary_search(&i).is_ok(), self.odd.binary_search(&j).is_ok()) {
+            (true, false) => c64::new(0.0, v),
+            (false, true) => c64::new(0.0, -v),
+            _ => c64::new(v, 0.0),
+        }
     }
 }
 
-/// S⁻¹ of a block column-major, one part (`part`: real or imaginary), each column padded
-/// with zeros to n rounded up to a multiple of 4.
-fn padded(m: &Mat<c64>, part: impl Fn(c64) -> f64) -> Vec<f64> {
-    let n = m.nrows();
-    let ld = n.next_multiple_of(4);
-    (0..ld * m.ncols())
-        .map(|ji| {
-            let (i, j) = (ji % ld, ji / ld);
-            if i < n { part(m[(i, j)]) } else { 0.0 }
-        })
-        .collect()
+/// The Bloch sleeper DOF (X, Y, Z, θ_x, θ_y, θ_z) that couple to the rail waves through
+/// imaginary entries (module docs, "S⁻¹ real and half"): X, θ_y, θ_z.
+const ODD_SLEEPER_DOF: [usize; 3] = [0, 4, 5];
+
+/// Largest imaginary part of D^H S D, relative to its largest entry, taken as round-off.
+const REAL_TOLERANCE: f64 = 1e-12;
+
+/// conj(d_i) v d_j for d = i on the odd unknowns, 1 on the others.
+fn scale(odd_i: bool, odd_j: bool, v: c64) -> c64 {
+    match (odd_i, odd_j) {
+        (true, false) => c64::new(v.im, -v.re),
+        (false, true) => c64::new(-v.im, v.re),
+        _ => v,
+    }
 }
 
-/// acc += A[:, ..cols] x for A column-major with `ld` rows (a multiple of 4) given by its real
-/// and imaginary parts: every row keeps its own sum in the order of the columns (the
-/// row-by-row products' result). With AVX (checked at run time) eight rows at a time in
-/// registers over all columns: the same products and sums in the same order, lane by lane, so
-/// the same result to the bit (no fused multiply–add).
+/// Length of column j's strict lower part in the packed storage: n − 1 − j rows, padded with
+/// zeros to a multiple of 4.
+fn packed_len(n: usize, j: usize) -> usize {
+    (n - 1 - j).next_multiple_of(4)
+}
+
+/// A real symmetric n × n matrix packed: its diagonal (n values), then column by column its
+/// strict lower part (rows j + 1 .. n of column j, [`packed_len`] values with the zero
+/// padding). Each entry below the diagonal is the mean of (i, j) and (j, i).
+fn pack_symmetric(a: &Mat<f64>) -> Vec<f64> {
+    let n = a.nrows();
+    let mut p: Vec<f64> = (0..n).map(|i| a[(i, i)]).collect();
+    for j in 0..n {
+        let len = packed_len(n, j);
+        for i in j + 1..j + 1 + len {
+            p.push(if i < n { 0.5 * (a[(i, j)] + a[(j, i)]) } else { 0.0 });
+        }
+    }
+    p
+}
+
+/// Entry (i, j) of a [`pack_symmetric`] matrix of order n.
+fn packed_at(p: &[f64], n: usize, i: usize, j: usize) -> f64 {
+    if i == j {
+        return p[i];
+    }
+    let (lo, hi) = (i.min(j), i.max(j));
+    let off: usize = n + (0..lo).map(|k| packed_len(n, k)).sum::<usize>();
+    p[off + hi - lo - 1]
+}
+
+/// y += R x for R real symmetric of order n packed ([`pack_symmetric`]) and x complex (real
+/// and imaginary parts apart: two real products sharing R's loads), with x's rows from `cols`
+/// on zero (only R's first `cols` columns are read). x and y hold n + 3 values at least, x's
+/// past n zero. Column by column: row j takes R_jj x_j plus the dot of the column's lower part
+/// with x below j (in four partial sums, added as (s₀ + s₂) + (s₁ + s₃)), and the rows below j
+/// take the column times x_j. With AVX (checked at run time) the four partial sums and rows in
+/// one register: the same products and sums, so the same result to the bit (no fused
+/// multiply–add).
 #[inline]
-#[allow(clippy::too_many_arguments)]
-fn gaxpy(
-    ld: usize,
-    cols: usize,
-    a_re: &[f64],
-    a_im: &[f64],
-    x_re: &[f64],
-    x_im: &[f64],
-    acc_re: &mut [f64],
-    acc_im: &mut [f64],
-) {
-    assert!(ld.is_multiple_of(4) && a_re.len() >= ld * cols && a_im.len() >= ld * cols);
-    assert!(x_re.len() >= cols && x_im.len() >= cols && acc_re.len() >= ld && acc_im.len() >= ld);
+fn sym_gaxpy(n: usize, cols: usize, p: &[f64], x_re: &[f64], x_im: &[f64], y_re: &mut [f64], y_im: &mut [f64]) {
+    let total = n + (0..n).map(|j| packed_len(n, j)).sum::<usize>();
+    assert!(cols <= n && p.len() >= total);
+    assert!(x_re.len() >= n + 3 && x_im.len() >= n + 3 && y_re.len() >= n + 3 && y_im.len() >= n + 3);
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx") {
         // SAFETY: the processor has AVX, checked just above; the lengths, just above.
-        unsafe { gaxpy_avx(ld, cols, a_re, a_im, x_re, x_im, acc_re, acc_im) };
+        unsafe { sym_gaxpy_avx(n, cols, p, x_re, x_im, y_re, y_im) };
         return;
     }
-    gaxpy_body(ld, cols, a_re, a_im, x_re, x_im, acc_re, acc_im);
+    sym_gaxpy_body(n, cols, p, x_re, x_im, y_re, y_im);
 }
 
-/// [`gaxpy`] in AVX. The caller checks the lengths: `a_*` ≥ ld · cols, `x_*` ≥ cols,
-/// `acc_*` ≥ ld, ld a multiple of 4.
+/// [`sym_gaxpy`] in AVX. The caller checks the lengths.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn gaxpy_avx(
-    ld: usize,
+unsafe fn sym_gaxpy_avx(
+    n: usize,
     cols: usize,
-    a_re: &[f64],
-    a_im: &[f64],
+    p: &[f64],
     x_re: &[f64],
     x_im: &[f64],
-    acc_re: &mut [f64],
-    acc_im: &mut [f64],
+    y_re: &mut [f64],
+    y_im: &mut [f64],
 ) {
     use std::arch::x86_64::*;
-    let (ar, ai) = (a_re.as_ptr(), a_im.as_ptr());
-    let (cr, ci) = (acc_re.as_mut_ptr(), acc_im.as_mut_ptr());
-    let mut r = 0;
-    // SAFETY (all loads and stores): rows r .. r + 8 (or + 4) < ld of columns j < cols.
-    while r + 8 <= ld {
+    let (xr, xi) = (x_re.as_ptr(), x_im.as_ptr());
+    let (yr, yi) = (y_re.as_mut_ptr(), y_im.as_mut_ptr());
+    let mut off = n;
+    for j in 0..cols {
+        let len = packed_len(n, j);
+        // SAFETY (all loads and stores): the column's len values at off < p.len(); rows
+        // j + 1 .. j + 1 + len ≤ n + 3 of x and y.
         unsafe {
-            let (mut s0, mut t0) = (_mm256_loadu_pd(cr.add(r)), _mm256_loadu_pd(ci.add(r)));
-            let (mut s1, mut t1) = (_mm256_loadu_pd(cr.add(r + 4)), _mm256_loadu_pd(ci.add(r + 4)));
-            for j in 0..cols {
-                let (xr, xi) = (_mm256_set1_pd(x_re[j]), _mm256_set1_pd(x_im[j]));
-                let k = j * ld + r;
-                let (p0, q0) = (_mm256_loadu_pd(ar.add(k)), _mm256_loadu_pd(ai.add(k)));
-                let (p1, q1) = (_mm256_loadu_pd(ar.add(k + 4)), _mm256_loadu_pd(ai.add(k + 4)));
-                s0 = _mm256_add_pd(s0, _mm256_sub_pd(_mm256_mul_pd(p0, xr), _mm256_mul_pd(q0, xi)));
-                t0 = _mm256_add_pd(t0, _mm256_add_pd(_mm256_mul_pd(p0, xi), _mm256_mul_pd(q0, xr)));
-                s1 = _mm256_add_pd(s1, _mm256_sub_pd(_mm256_mul_pd(p1, xr), _mm256_mul_pd(q1, xi)));
-                t1 = _mm256_add_pd(t1, _mm256_add_pd(_mm256_mul_pd(p1, xi), _mm256_mul_pd(q1, xr)));
+            let col = p.as_ptr().add(off);
+            let (bj_r, bj_i) = (_mm256_set1_pd(*xr.add(j)), _mm256_set1_pd(*xi.add(j)));
+            let (mut sr, mut si) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+            let mut k = 0;
+            while k < len {
+                let a = _mm256_loadu_pd(col.add(k));
+                let i = j + 1 + k;
+                sr = _mm256_add_pd(sr, _mm256_mul_pd(a, _mm256_loadu_pd(xr.add(i))));
+                si = _mm256_add_pd(si, _mm256_mul_pd(a, _mm256_loadu_pd(xi.add(i))));
+                _mm256_storeu_pd(
+                    yr.add(i),
+                    _mm256_add_pd(_mm256_loadu_pd(yr.add(i)), _mm256_mul_pd(a, bj_r)),
+                );
+                _mm256_storeu_pd(
+                    yi.add(i),
+                    _mm256_add_pd(_mm256_loadu_pd(yi.add(i)), _mm256_mul_pd(a, bj_i)),
+                );
+                k += 4;
             }
-            _mm256_storeu_pd(cr.add(r), s0);
-            _mm256_storeu_pd(ci.add(r), t0);
-            _mm256_storeu_pd(cr.add(r + 4), s1);
-            _mm256_storeu_pd(ci.add(r + 4), t1);
+            let hr = _mm_add_pd(_mm256_castpd256_pd128(sr), _mm256_extractf128_pd::<1>(sr));
+            let hi = _mm_add_pd(_mm256_castpd256_pd128(si), _mm256_extractf128_pd::<1>(si));
+            let (mut tr, mut ti) = ([0.0; 2], [0.0; 2]);
+            _mm_storeu_pd(tr.as_mut_ptr(), hr);
+            _mm_storeu_pd(ti.as_mut_ptr(), hi);
+            let d = *p.as_ptr().add(j);
+            *yr.add(j) += d * *xr.add(j) + (tr[0] + tr[1]);
+            *yi.add(j) += d * *xi.add(j) + (ti[0] + ti[1]);
         }
-        r += 8;
-    }
-    if r < ld {
-        unsafe {
-            let (mut s0, mut t0) = (_mm256_loadu_pd(cr.add(r)), _mm256_loadu_pd(ci.add(r)));
-            for j in 0..cols {
-                let (xr, xi) = (_mm256_set1_pd(x_re[j]), _mm256_set1_pd(x_im[j]));
-                let k = j * ld + r;
-                let (p0, q0) = (_mm256_loadu_pd(ar.add(k)), _mm256_loadu_pd(ai.add(k)));
-                s0 = _mm256_add_pd(s0, _mm256_sub_pd(_mm256_mul_pd(p0, xr), _mm256_mul_pd(q0, xi)));
-                t0 = _mm256_add_pd(t0, _mm256_add_pd(_mm256_mul_pd(p0, xi), _mm256_mul_pd(q0, xr)));
-            }
-            _mm256_storeu_pd(cr.add(r), s0);
-            _mm256_storeu_pd(ci.add(r), t0);
-        }
+        off += len;
     }
 }
 
-/// [`gaxpy`] without AVX, and the definition of its sums: one column at a time, each row's
-/// sum in the columns' order.
+/// [`sym_gaxpy`] without AVX, and the definition of its sums.
 #[cfg_attr(target_arch = "x86_64", allow(dead_code))]
-#[allow(clippy::too_many_arguments)]
-fn gaxpy_body(
-    ld: usize,
-    cols: usize,
-    a_re: &[f64],
-    a_im: &[f64],
-    x_re: &[f64],
-    x_im: &[f64],
-    acc_re: &mut [f64],
-    acc_im: &mut [f64],
-) {
-    let (acc_re, acc_im) = (&mut acc_re[..ld], &mut acc_im[..ld]);
-    for ((cr, ci), (xr, xi)) in a_re
-        .chunks_exact(ld)
-        .zip(a_im.chunks_exact(ld))
-        .zip(x_re.iter().zip(x_im))
-        .take(cols)
-    {
-        for (((ar, ai), r), i) in acc_re.iter_mut().zip(acc_im.iter_mut()).zip(cr).zip(ci) {
-            *ar += r * xr - i * xi;
-            *ai += r * xi + i * xr;
+fn sym_gaxpy_body(n: usize, cols: usize, p: &[f64], x_re: &[f64], x_im: &[f64], y_re: &mut [f64], y_im: &mut [f64]) {
+    let mut off = n;
+    for j in 0..cols {
+        let len = packed_len(n, j);
+        let col = &p[off..off + len];
+        let (bj_r, bj_i) = (x_re[j], x_im[j]);
+        let (mut sr, mut si) = ([0.0; 4], [0.0; 4]);
+        for (k, a4) in col.chunks_exact(4).enumerate() {
+            for (l, a) in a4.iter().enumerate() {
+                let i = j + 1 + 4 * k + l;
+                sr[l] += a * x_re[i];
+                si[l] += a * x_im[i];
+                y_re[i] += a * bj_r;
+                y_im[i] += a * bj_i;
+            }
         }
+        let d = p[j];
+        y_re[j] += d * bj_r + ((sr[0] + sr[2]) + (sr[1] + sr[3]));
+        y_im[j] += d * bj_i + ((si[0] + si[2]) + (si[1] + si[3]));
+        off += len;
     }
 }
 

@@ -53,6 +53,9 @@ pub(super) struct Wave {
     foot: Vec<[c64; 3]>,
     /// The section's roll (rad per unit q) of the wave.
     pub(super) roll: f64,
+    /// An axial wave at c = 0 (U real, V = W = 0): its ψ is real in x, where every other wave's
+    /// is imaginary (−i sgn(c) U) or zero; [`super::integrate`] takes it as an odd unknown.
+    pub(super) axial: bool,
     /// Pose of the head under the wheel per unit q, per rail (track frame): the crown's
     /// displacement (x, y, z) and the head's rotation (about x: the least-squares rotation of
     /// the head's nodes, distortion included; about y and z: the slopes −∂u_z/∂x, ∂u_y/∂x).
@@ -225,6 +228,7 @@ impl RingTrack {
                         head: crown,
                         foot: foot.iter().map(|&a| psi(&md.shape, a, c)).collect(),
                         roll,
+                        axial: md.phases == Phases::Axial,
                         pose,
                     });
                 }

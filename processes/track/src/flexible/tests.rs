@@ -386,7 +386,7 @@ fn one_product_step_is_the_two_product_step() {
             fast.begin_step();
             reference.begin_step_reference();
             fast.end_step(&loads);
-            reference.end_step(&loads);
+            reference.end_step_reference(&loads);
             for (rail, xr) in [(0, x), (1, x + 0.3), (0, x + 2.1)] {
                 let (pf, vf) = fast.pose(rail, xr);
                 let (pr, vr) = reference.pose(rail, xr);
@@ -477,4 +477,24 @@ fn batched_passes_are_the_single_ones() {
     }
     assert!(moved > 1e-4, "the loads did not move the rails: {moved} m");
     assert_eq!(single.energy(), batched.energy());
+}
+
+/// The packed real S⁻¹ (module docs of [`super::integrate`], "S⁻¹ real and half") is the
+/// complex LU's S⁻¹ to round-off, and S times it is the identity, in every block of a 16- and
+/// a 128-sleeper ring (the latter with the bench's block sizes, up to 32 unknowns).
+#[test]
+fn packed_inverse_is_the_lu_inverse() {
+    for (sleepers, max_freq) in [(16, 3000.0), (128, 1000.0)] {
+        let t = track(sleepers, max_freq);
+        for damped in [true, false] {
+            let tt = TimeTrack::new(&t, 1e-4, damped).unwrap();
+            let (vs_lu, identity) = tt.packed_inverse_error();
+            println!("{sleepers} sleepers, damped {damped}: vs LU {vs_lu:e}, S S⁻¹ − I {identity:e}");
+            assert!(
+                vs_lu < 1e-12,
+                "{sleepers} sleepers: packed S⁻¹ off the LU's by {vs_lu:e}"
+            );
+            assert!(identity < 1e-10, "{sleepers} sleepers: S S⁻¹ − I = {identity:e}");
+        }
+    }
 }
