@@ -99,6 +99,10 @@ struct TBlock {
     /// indices c + C into a phase table.
     pose: [Vec<[c64; 6]>; 2],
     cidx: Vec<usize>,
+    /// The waves' k + K of c = b + k n_S: their index into the factors A_k
+    /// ([`TimeTrack::factors`]; the block's waves of one c mostly come in runs, by the order
+    /// of [`super::ring`]'s waves: wavenumber, then mode).
+    kidx: Vec<usize>,
     /// The same shapes as real coefficients per rail (for the cheap sums of
     /// [`TimeTrack::pose_of`]): u_x = a_re + i a_im, u_y, u_z, θ_x real, θ_y = −iκ u_z, θ_z = iκ u_y;
     /// stored as [a_re, a_im, u_y, u_z, θ_x, κ u_y, κ u_z].
@@ -142,10 +146,10 @@ pub struct TimeTrack<R: Deref<Target = RingTrack>> {
     beta: f64,
     /// Scratch of the products: the right-hand side and the accumulators, real and imaginary.
     scratch: [Vec<f64>; 4],
-    /// Highest |c| of the rail waves.
+    /// Highest |c| of the rail waves, and the highest |k| of c = b + k n_S over the
+    /// integrated blocks b ([`TimeTrack::factors`]).
     cmax: usize,
-    /// The blocks' phase-table indices (`TBlock::cidx`) one after the other.
-    cidx: Vec<usize>,
+    kmax: usize,
 }
 
 impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
@@ -172,6 +176,7 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
             .map(|w| w.c.unsigned_abs() as usize)
             .max()
             .unwrap_or(0);
+        let kmax = cmax / ns + 1;
         let mut blocks = vec![];
         for b in 0..=ns / 2 {
             let blk = &track.blocks[b];
@@ -266,6 +271,11 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
                     })
                     .collect()
             });
+            let kidx = blk
+                .waves
+                .iter()
+                .map(|&wi| ((track.waves[wi].c - b as i64) / ns as i64 + kmax as i64) as usize)
+                .collect();
             let cidx = blk
                 .waves
                 .iter()
@@ -277,6 +287,7 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
                 weight,
                 pose,
                 cidx,
+                kidx,
                 coef,
                 sinv: pack_symmetric(&rinv),
                 odd,
@@ -301,7 +312,6 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
         let gamma = 1.0 + cp * 2.0 / h;
         // The packed products read and write up to 3 rows past n (zero padding).
         let largest = blocks.iter().map(|b| b.n + 4).max().unwrap_or(0);
-        let cidx = blocks.iter().flat_map(|b| b.cidx.iter().copied()).collect();
         Ok(TimeTrack {
             track,
             h,
@@ -311,7 +321,7 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
             beta: cp * 4.0 / (h * h) / gamma,
             scratch: std::array::from_fn(|_| vec![0.0; largest]),
             cmax,
-            cidx,
+            kmax,
         })
     }
 
@@ -320,26 +330,58 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
         &self.track
     }
 
-    /// e^{iκ_c x} / √l_R for c = −C … C (index c + C), by powers of e^{i 2π x / l_R}
-    /// (re-anchored every 32 powers against round-off growth); x is wrapped onto the ring.
+    /// e^{iκ_c x} / √l_R for c = −C … C (index c + C): with c = b + k n_S (b = c mod n_S, the
+    /// wave's Bloch block), the product E_b A_k of [`TimeTrack::factors`]; x is wrapped onto
+    /// the ring.
     pub fn phases(&self, x: f64, out: &mut Vec<c64>) {
-        let cmax = self.cmax;
+        let cmax = self.cmax as i64;
+        let ns = self.track.params.sleepers as i64;
+        let (mut eb, mut ak) = (vec![], vec![]);
+        self.factors(x, ns as usize, &mut eb, &mut ak);
         out.clear();
-        out.resize(2 * cmax + 1, c64::new(0.0, 0.0));
+        out.extend((-cmax..=cmax).map(|c| {
+            let b = c.rem_euclid(ns);
+            let k = (c - b) / ns + self.kmax as i64;
+            eb[b as usize] * ak[k as usize]
+        }));
+    }
+
+    /// The phase factors at x of [`TimeTrack::phases`]: E_b = e^{i 2π b x / l_R} / √l_R for
+    /// b = 0 … `blocks` − 1 (by powers of e^{i 2π x / l_R}, re-anchored every 32 powers against
+    /// round-off growth) and A_k = e^{i 2π k x / a} for k = −K … K at index k + K (K =
+    /// `kmax`: powers of A_1, the negative ones conjugate); x is wrapped onto the ring.
+    fn factors(&self, x: f64, blocks: usize, eb: &mut Vec<c64>, ak: &mut Vec<c64>) {
         let l = self.track.ring_length;
+        let ns = self.track.params.sleepers as f64;
         let x = x.rem_euclid(l);
         let sl = 1.0 / l.sqrt();
-        let e1 = c64::from_polar(1.0, 2.0 * std::f64::consts::PI * x / l);
+        let tau = 2.0 * std::f64::consts::PI;
+        let e1 = c64::from_polar(1.0, tau * x / l);
+        eb.clear();
         let mut p = c64::new(sl, 0.0);
-        out[cmax] = p;
-        for c in 1..=cmax {
-            p = if c % 32 == 0 {
-                c64::from_polar(sl, 2.0 * std::f64::consts::PI * x * c as f64 / l)
+        for b in 0..blocks {
+            if b > 0 {
+                p = if b % 32 == 0 {
+                    c64::from_polar(sl, tau * x * b as f64 / l)
+                } else {
+                    p * e1
+                };
+            }
+            eb.push(p);
+        }
+        let km = self.kmax;
+        ak.clear();
+        ak.resize(2 * km + 1, c64::new(1.0, 0.0));
+        let a1 = c64::from_polar(1.0, tau * x * ns / l);
+        let mut p = c64::new(1.0, 0.0);
+        for k in 1..=km {
+            p = if k % 32 == 0 {
+                c64::from_polar(1.0, tau * x * ns * k as f64 / l)
             } else {
-                p * e1
+                p * a1
             };
-            out[cmax + c] = p;
-            out[cmax - c] = p.conj();
+            ak[km + k] = p;
+            ak[km - k] = p.conj();
         }
     }
 
@@ -453,54 +495,22 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
     /// response to the state alone ([`TimeTrack::end_step`] adds the loads at t + h). Formed
     /// with one product by S⁻¹ (module docs, "One product per step").
     pub fn begin_step(&mut self) {
-        let h = self.h;
-        let (a0, a1, a2) = (4.0 / (h * h), 4.0 / h, 2.0 / h);
-        let (cg, beta) = (self.cp_gamma, self.beta);
-        let [g_re, g_im, acc_re, acc_im] = &mut self.scratch;
+        let c = self.consts();
         for blk in &mut self.blocks {
-            let n = blk.n;
-            let nr = n - 6;
-            // v = a₂ z + ż, g = M (u − β v) + D v / γ (the rails' D diagonal, the sleeper's
-            // 6 × 6 below).
-            let (g_re, g_im) = (&mut g_re[..n + 4], &mut g_im[..n + 4]);
-            let rows = (blk.z.iter().zip(&blk.zd).zip(&blk.zdd))
-                .zip(blk.m.iter().zip(blk.v.iter_mut()))
-                .zip(g_re.iter_mut().zip(g_im.iter_mut()));
-            let d = blk.d_rail.iter().map(Some).chain(std::iter::repeat(None));
-            for (((((z, zd), zdd), (m, vo)), (gr, gi)), d) in rows.zip(d) {
-                let v = *z * a2 + *zd;
-                let u = *z * a0 + *zd * a1 + *zdd;
-                let mut g = (u - v * beta) * *m;
-                if let Some(d) = d {
-                    g += v * *d;
-                }
-                *vo = v;
-                *gr = g.re;
-                *gi = g.im;
-            }
-            for (a, row) in blk.d_sleeper.iter().enumerate() {
-                let mut g = c64::new(0.0, 0.0);
-                for (d, v) in row.iter().zip(&blk.v[nr..n]) {
-                    g += *v * *d;
-                }
-                g_re[nr + a] += g.re;
-                g_im[nr + a] += g.im;
-            }
-            // y = (c_p/γ) v + D R (D^H g).
-            for &i in &blk.odd {
-                (g_re[i], g_im[i]) = (g_im[i], -g_re[i]);
-            }
-            g_re[n..].fill(0.0);
-            g_im[n..].fill(0.0);
-            acc_re[..n + 4].fill(0.0);
-            acc_im[..n + 4].fill(0.0);
-            sym_gaxpy(n, n, &blk.sinv, g_re, g_im, acc_re, acc_im);
-            for &i in &blk.odd {
-                (acc_re[i], acc_im[i]) = (-acc_im[i], acc_re[i]);
-            }
-            for ((y, v), (ar, ai)) in blk.y.iter_mut().zip(&blk.v).zip(acc_re.iter().zip(acc_im.iter())) {
-                *y = *v * cg + c64::new(*ar, *ai);
-            }
+            begin_block(blk, &mut self.scratch, &c);
+        }
+    }
+
+    /// The step's constants for the per-block functions.
+    fn consts(&self) -> StepConsts {
+        let h = self.h;
+        StepConsts {
+            h,
+            a0: 4.0 / (h * h),
+            a1: 4.0 / h,
+            a2: 2.0 / h,
+            cg: self.cp_gamma,
+            beta: self.beta,
         }
     }
 
@@ -577,41 +587,9 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
     /// The end of a step once `f_next` holds the loads at t + h: z_{n+1} = y + S⁻¹ f_{n+1},
     /// then ż, z̈ by Newmark.
     fn finish_step(&mut self) {
-        let h = self.h;
-        let (a0, a1) = (4.0 / (h * h), 4.0 / h);
-        let [f_re, f_im, acc_re, acc_im] = &mut self.scratch;
+        let c = self.consts();
         for blk in &mut self.blocks {
-            let n = blk.n;
-            let nr = 2 * blk.waves.len();
-            // f_next lives on the rail rows only: the first nr columns of R⁻¹. In D^H's frame:
-            // D^H z = D^H y + R⁻¹ D^H f.
-            for ((f, r), i) in blk.f_next[..nr].iter().zip(f_re.iter_mut()).zip(f_im.iter_mut()) {
-                *r = f.re;
-                *i = f.im;
-            }
-            f_re[nr..n + 4].fill(0.0);
-            f_im[nr..n + 4].fill(0.0);
-            for ((y, r), i) in blk.y.iter().zip(acc_re.iter_mut()).zip(acc_im.iter_mut()) {
-                *r = y.re;
-                *i = y.im;
-            }
-            for &i in &blk.odd {
-                (f_re[i], f_im[i]) = (f_im[i], -f_re[i]);
-                (acc_re[i], acc_im[i]) = (acc_im[i], -acc_re[i]);
-            }
-            sym_gaxpy(n, nr, &blk.sinv, f_re, f_im, acc_re, acc_im);
-            for &i in &blk.odd {
-                (acc_re[i], acc_im[i]) = (-acc_im[i], acc_re[i]);
-            }
-            let rows = (blk.z.iter_mut().zip(blk.zd.iter_mut()).zip(blk.zdd.iter_mut()))
-                .zip(acc_re[..n].iter().zip(&acc_im[..n]));
-            for (((z, zd), zdd), (ar, ai)) in rows {
-                let acc = c64::new(*ar, *ai);
-                let znew = (acc - *z) * a0 - *zd * a1 - *zdd;
-                *zd += (*zdd + znew) * (h / 2.0);
-                *zdd = znew;
-                *z = acc;
-            }
+            finish_block(blk, &mut self.scratch, &c);
         }
         self.t += self.h;
     }
@@ -811,21 +789,27 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
 /// Lanes of the batched wheel passes ([`HeadSet`]): up to this many wheels of one rail at once.
 const LANES: usize = 4;
 
-/// The head shapes of a set of wheels for the batched passes of [`TimeTrack`] (the free
-/// response's pose, the pose, the loads): the wheels are grouped by rail, [`LANES`] to a group
-/// in their order, and a group's phases e^{iκ_m x} / √l_R are kept wave by wave with the
-/// lanes side by side (real and imaginary parts apart). A pass then reads each wave's shape
-/// coefficients and state once for the whole group, and the lanes' sums vectorise. Every lane
-/// takes the products and sums of the wheel-by-wheel functions ([`TimeTrack::free_pose`],
-/// [`TimeTrack::pose_at`], [`TimeTrack::end_step_at`], [`TimeTrack::correct_start`]) in their
-/// order, so the results are theirs to the bit (test `batched_passes_are_the_single_ones`).
+/// A set of wheels for the batched, fused passes of a step ([`TimeTrack::begin_step_set`],
+/// [`TimeTrack::end_step_set`]): the wheels are grouped by rail, [`LANES`] to a group in their
+/// order; a group keeps its lanes' phase factors side by side (real and imaginary parts
+/// apart), E_b for the integrated blocks and A_k ([`TimeTrack::factors`]), at the wheels'
+/// present positions and, during a step, at the next ones. The passes take the blocks one
+/// after the other and do all of a block's work while its data are in the cache: in the first
+/// sweep the start's correction, the free part and the free poses; in the second the loads, the
+/// step's end and the poses. A wave's phase in a lane is E_b A_k, formed once for the block's
+/// run of waves of one c. A pass reads each wave's shape coefficients and state once for the
+/// whole group, and the lanes' sums vectorise. Every lane takes the products and sums of the
+/// wheel-by-wheel functions ([`TimeTrack::free_pose`], [`TimeTrack::pose_at`],
+/// [`TimeTrack::end_step_at`], [`TimeTrack::correct_start`]) in their order, so the results are
+/// theirs to the bit (test `batched_passes_are_the_single_ones`).
 #[derive(Debug, Clone)]
 pub struct HeadSet {
     /// Per wheel: its group and lane.
     slots: Vec<(usize, usize)>,
     groups: Vec<Group>,
-    /// Scratch of the phase table ([`TimeTrack::phases`]).
-    tab: Vec<c64>,
+    /// Scratch of [`TimeTrack::factors`].
+    eb: Vec<c64>,
+    ak: Vec<c64>,
 }
 
 #[derive(Debug, Clone)]
@@ -833,10 +817,32 @@ struct Group {
     rail: usize,
     /// The wheels of the used lanes, in lane order.
     wheels: Vec<usize>,
-    /// Phase of wave m (block order, [`TimeTrack::head_shapes`]) in lane l at m LANES + l;
-    /// unused lanes stay zero.
-    re: Vec<f64>,
-    im: Vec<f64>,
+    /// The lanes' factors at their present positions and at the next ones.
+    now: Factors,
+    next: Factors,
+}
+
+/// Phase factors of a group's lanes (unused lanes zero): E_b per integrated block b, A_k at
+/// k + K.
+#[derive(Debug, Clone)]
+struct Factors {
+    eb_re: Vec<[f64; LANES]>,
+    eb_im: Vec<[f64; LANES]>,
+    ak_re: Vec<[f64; LANES]>,
+    ak_im: Vec<[f64; LANES]>,
+}
+
+impl Factors {
+    fn set(&mut self, lane: usize, eb: &[c64], ak: &[c64]) {
+        for (k, v) in eb.iter().enumerate() {
+            self.eb_re[k][lane] = v.re;
+            self.eb_im[k][lane] = v.im;
+        }
+        for (k, v) in ak.iter().enumerate() {
+            self.ak_re[k][lane] = v.re;
+            self.ak_im[k][lane] = v.im;
+        }
+    }
 }
 
 impl HeadSet {
@@ -850,11 +856,30 @@ impl HeadSet {
     }
 }
 
+/// A group's lane values of the wheels `loads` (per wheel, six components) and the lanes
+/// used: all of the group's wheels, or with `skip_zero` those whose load is not zero.
+fn lanes_of(grp: &Group, loads: &[[f64; 6]], skip_zero: bool) -> ([[f64; LANES]; 6], [bool; LANES]) {
+    let mut q = [[0.0; LANES]; 6];
+    let mut used = [false; LANES];
+    for (l, &wh) in grp.wheels.iter().enumerate() {
+        used[l] = !skip_zero || loads[wh].iter().any(|v| *v != 0.0);
+        for k in 0..6 {
+            q[k][l] = loads[wh][k];
+        }
+    }
+    (q, used)
+}
+
 impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
     /// A head set for wheels on the rails `rails` (0 = left, 1 = right; one entry per wheel),
     /// their phases zero until [`TimeTrack::place`] sets them.
     pub fn head_set(&self, rails: &[usize]) -> HeadSet {
-        let waves: usize = self.blocks.iter().map(|b| b.waves.len()).sum();
+        let factors = || Factors {
+            eb_re: vec![[0.0; LANES]; self.blocks.len()],
+            eb_im: vec![[0.0; LANES]; self.blocks.len()],
+            ak_re: vec![[0.0; LANES]; 2 * self.kmax + 1],
+            ak_im: vec![[0.0; LANES]; 2 * self.kmax + 1],
+        };
         let mut groups: Vec<Group> = vec![];
         let mut slots = Vec::with_capacity(rails.len());
         for (w, &rail) in rails.iter().enumerate() {
@@ -864,8 +889,8 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
                     groups.push(Group {
                         rail,
                         wheels: vec![],
-                        re: vec![0.0; waves * LANES],
-                        im: vec![0.0; waves * LANES],
+                        now: factors(),
+                        next: factors(),
                     });
                     groups.len() - 1
                 }
@@ -876,77 +901,113 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
         HeadSet {
             slots,
             groups,
-            tab: vec![],
+            eb: vec![],
+            ak: vec![],
         }
     }
 
     /// Puts wheel `wheel` of the set at x: its phases, those of [`TimeTrack::head_shapes`].
     pub fn place(&self, set: &mut HeadSet, wheel: usize, x: f64) {
         let (g, lane) = set.slots[wheel];
-        let mut tab = std::mem::take(&mut set.tab);
-        self.phases(x, &mut tab);
-        let grp = &mut set.groups[g];
-        let slots = grp.re.chunks_exact_mut(LANES).zip(grp.im.chunks_exact_mut(LANES));
-        for (&ci, (re, im)) in self.cidx.iter().zip(slots) {
-            let p = tab[ci];
-            re[lane] = p.re;
-            im[lane] = p.im;
+        self.factors(x, self.blocks.len(), &mut set.eb, &mut set.ak);
+        set.groups[g].now.set(lane, &set.eb, &set.ak);
+    }
+
+    /// The first sweep of a step for the set's wheels, block by block: the start's correction
+    /// [`TimeTrack::correct_start`] of every wheel (`delta` per wheel, in the wheels' order; a
+    /// wheel whose delta is zero is left out, as the model leaves it out), the free part
+    /// [`TimeTrack::begin_step`], then the wheels moved to `x_next` (per wheel) and their free
+    /// poses [`TimeTrack::free_pose`] there: (pose, Hᵀ (a₂ z + ż)) per wheel in `out`.
+    pub fn begin_step_set(
+        &mut self,
+        set: &mut HeadSet,
+        delta: &[[f64; 6]],
+        x_next: &[f64],
+        out: &mut [([f64; 6], [f64; 6])],
+    ) {
+        for (wh, &x) in x_next.iter().enumerate() {
+            let (g, lane) = set.slots[wh];
+            self.factors(x, self.blocks.len(), &mut set.eb, &mut set.ak);
+            set.groups[g].next.set(lane, &set.eb, &set.ak);
         }
-        set.tab = tab;
-    }
-
-    /// [`TimeTrack::free_pose`] of every wheel of the set: (pose, Hᵀ (a₂ z + ż)) per wheel.
-    pub fn free_poses(&self, set: &HeadSet, out: &mut [([f64; 6], [f64; 6])]) {
-        for grp in &set.groups {
-            let p = read(&self.blocks, grp, |b| &b.y);
-            let w = read(&self.blocks, grp, |b| &b.v);
-            for (l, &wh) in grp.wheels.iter().enumerate() {
-                out[wh] = (lane(&p, l), lane(&w, l));
-            }
-        }
-    }
-
-    /// [`TimeTrack::pose_at`] of every wheel of the set.
-    pub fn poses(&self, set: &HeadSet, out: &mut [[f64; 6]]) {
-        for grp in &set.groups {
-            let p = read(&self.blocks, grp, |b| &b.z);
-            for (l, &wh) in grp.wheels.iter().enumerate() {
-                out[wh] = lane(&p, l);
-            }
-        }
-    }
-
-    /// [`TimeTrack::correct_start`] for every wheel of the set (`delta` per wheel) in the
-    /// wheels' order; a wheel whose delta is zero is left out, as the model leaves it out.
-    pub fn correct_starts(&mut self, set: &HeadSet, delta: &[[f64; 6]]) {
-        self.add_loads(set, delta, false);
-    }
-
-    /// [`TimeTrack::end_step_at`] with the loads of the set's wheels (`loads` per wheel).
-    pub fn end_step_set(&mut self, set: &HeadSet, loads: &[[f64; 6]]) {
-        for blk in &mut self.blocks {
-            blk.f_next.iter_mut().for_each(|v| *v = c64::new(0.0, 0.0));
-        }
-        self.add_loads(set, loads, true);
-        self.finish_step();
-    }
-
-    /// [`TimeTrack::add_load`] of every wheel of the set, group by group (the groups of one
-    /// rail in the wheels' order; the rails' rows are apart), the lanes of a group added in
-    /// order. Without `into_next` (the start's correction) the wheels with a zero load are left
-    /// out.
-    fn add_loads(&mut self, set: &HeadSet, loads: &[[f64; 6]], into_next: bool) {
-        for grp in &set.groups {
-            let mut q = [[0.0; LANES]; 6];
-            let mut used = [false; LANES];
-            for (l, &wh) in grp.wheels.iter().enumerate() {
-                used[l] = into_next || loads[wh].iter().any(|v| *v != 0.0);
-                for k in 0..6 {
-                    q[k][l] = loads[wh][k];
+        let lanes: Vec<_> = set.groups.iter().map(|g| lanes_of(g, delta, true)).collect();
+        let mut pose = vec![[[0.0; LANES]; 6]; set.groups.len()];
+        let mut rate = pose.clone();
+        let c = self.consts();
+        let TimeTrack { blocks, scratch, .. } = self;
+        for (b, blk) in blocks.iter_mut().enumerate() {
+            let nb = blk.waves.len();
+            for (grp, (q, used)) in set.groups.iter().zip(&lanes) {
+                if used.iter().any(|u| *u) {
+                    let r = grp.rail;
+                    add_block(
+                        &mut blk.zdd[r * nb..(r + 1) * nb],
+                        &blk.coef[r],
+                        &blk.kidx,
+                        &grp.now,
+                        b,
+                        q,
+                        used,
+                    );
                 }
             }
-            if used.iter().any(|u| *u) {
-                add_group(&mut self.blocks, grp, &q, &used, into_next);
+            begin_block(blk, scratch, &c);
+            for (g, grp) in set.groups.iter().enumerate() {
+                let r = grp.rail;
+                let rows = r * nb..(r + 1) * nb;
+                let [p, w] = read_block(
+                    [&blk.y[rows.clone()], &blk.v[rows]],
+                    &blk.coef[r],
+                    &blk.kidx,
+                    &grp.next,
+                    b,
+                );
+                add_weighted(&mut pose[g], blk.weight, &p);
+                add_weighted(&mut rate[g], blk.weight, &w);
+            }
+        }
+        for (g, grp) in set.groups.iter_mut().enumerate() {
+            std::mem::swap(&mut grp.now, &mut grp.next);
+            for (l, &wh) in grp.wheels.iter().enumerate() {
+                out[wh] = (lane(&pose[g], l), lane(&rate[g], l));
+            }
+        }
+    }
+
+    /// The second sweep of the step begun by [`TimeTrack::begin_step_set`], block by block:
+    /// [`TimeTrack::end_step_at`] with the loads of the set's wheels (`loads` per wheel), then
+    /// their poses [`TimeTrack::pose_at`] in `out`.
+    pub fn end_step_set(&mut self, set: &HeadSet, loads: &[[f64; 6]], out: &mut [[f64; 6]]) {
+        let lanes: Vec<_> = set.groups.iter().map(|g| lanes_of(g, loads, false)).collect();
+        let mut pose = vec![[[0.0; LANES]; 6]; set.groups.len()];
+        let c = self.consts();
+        let TimeTrack { blocks, scratch, .. } = self;
+        for (b, blk) in blocks.iter_mut().enumerate() {
+            let nb = blk.waves.len();
+            blk.f_next.iter_mut().for_each(|v| *v = c64::new(0.0, 0.0));
+            for (grp, (q, used)) in set.groups.iter().zip(&lanes) {
+                let r = grp.rail;
+                add_block(
+                    &mut blk.f_next[r * nb..(r + 1) * nb],
+                    &blk.coef[r],
+                    &blk.kidx,
+                    &grp.now,
+                    b,
+                    q,
+                    used,
+                );
+            }
+            finish_block(blk, scratch, &c);
+            for (g, grp) in set.groups.iter().enumerate() {
+                let r = grp.rail;
+                let [p] = read_block([&blk.z[r * nb..(r + 1) * nb]], &blk.coef[r], &blk.kidx, &grp.now, b);
+                add_weighted(&mut pose[g], blk.weight, &p);
+            }
+        }
+        self.t += self.h;
+        for (g, grp) in set.groups.iter().enumerate() {
+            for (l, &wh) in grp.wheels.iter().enumerate() {
+                out[wh] = lane(&pose[g], l);
             }
         }
     }
@@ -956,49 +1017,80 @@ fn lane(v: &[[f64; LANES]; 6], l: usize) -> [f64; 6] {
     std::array::from_fn(|k| v[k][l])
 }
 
-/// The group's poses from one block vector (chosen by `of`: z, y or v), lane by lane
-/// [`TimeTrack::pose_of`]'s sums.
+/// out += w acc, component by component and lane by lane.
+fn add_weighted(out: &mut [[f64; LANES]; 6], w: f64, acc: &[[f64; LANES]; 6]) {
+    for k in 0..6 {
+        for l in 0..LANES {
+            out[k][l] += w * acc[k][l];
+        }
+    }
+}
+
+/// A group's sums of one block's waves for the pose from the block vectors `vs` (each its rail's
+/// rows: z, y or v), lane by lane [`TimeTrack::pose_of`]'s sums of the block (before its
+/// weight): per vector, Σ_m Re(P_m ph_m q_m) with ph_m = E_b A_k of the lanes.
 #[inline]
-fn read(blocks: &[TBlock], grp: &Group, of: impl Fn(&TBlock) -> &Vec<c64>) -> [[f64; LANES]; 6] {
+fn read_block<const N: usize>(
+    vs: [&[c64]; N],
+    coef: &[[f64; 7]],
+    kidx: &[usize],
+    f: &Factors,
+    b: usize,
+) -> [[[f64; LANES]; 6]; N] {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx") {
         // SAFETY: the processor has AVX, checked just above.
-        return unsafe { read_avx(blocks, grp, of) };
+        return unsafe { read_block_avx(vs, coef, kidx, f, b) };
     }
-    read_body(blocks, grp, of)
+    read_block_body(vs, coef, kidx, f, b)
 }
 
-/// [`read`] in AVX: the lanes of the group in one register; the same products and sums as
-/// [`read_body`] lane by lane (no fused multiply–add).
+/// [`read_block`] in AVX: the lanes in one register; the same products and sums as
+/// [`read_block_body`] lane by lane (no fused multiply–add).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-unsafe fn read_avx(blocks: &[TBlock], grp: &Group, of: impl Fn(&TBlock) -> &Vec<c64>) -> [[f64; LANES]; 6] {
+unsafe fn read_block_avx<const N: usize>(
+    vs: [&[c64]; N],
+    coef: &[[f64; 7]],
+    kidx: &[usize],
+    f: &Factors,
+    b: usize,
+) -> [[[f64; LANES]; 6]; N] {
     use std::arch::x86_64::*;
-    let rail = grp.rail;
+    let nb = coef.len();
+    assert!(kidx.len() >= nb && vs.iter().all(|v| v.len() >= nb));
     let zero = _mm256_setzero_pd();
-    let mut out = [zero; 6];
-    let mut off = 0;
-    for blk in blocks {
-        let nb = blk.waves.len();
-        let v = &of(blk)[rail * nb..(rail + 1) * nb];
-        let coef = &blk.coef[rail][..nb];
-        let re = &grp.re[off * LANES..(off + nb) * LANES];
-        let im = &grp.im[off * LANES..(off + nb) * LANES];
-        let mut acc = [zero; 6];
-        for i in 0..nb {
-            let a = &coef[i];
-            let q = v[i];
-            // SAFETY: re and im hold nb · LANES values, read LANES at i · LANES.
-            let (pr, pi) = unsafe {
+    let mut acc = [[zero; 6]; N];
+    // SAFETY (all loads): every [f64; LANES] holds 4 values.
+    let (er, ei) = unsafe {
+        (
+            _mm256_loadu_pd(f.eb_re[b].as_ptr()),
+            _mm256_loadu_pd(f.eb_im[b].as_ptr()),
+        )
+    };
+    let (mut pr, mut pi) = (zero, zero);
+    let mut last = usize::MAX;
+    for i in 0..nb {
+        let k = kidx[i];
+        if k != last {
+            let (ar, ai) = unsafe {
                 (
-                    _mm256_loadu_pd(re.as_ptr().add(i * LANES)),
-                    _mm256_loadu_pd(im.as_ptr().add(i * LANES)),
+                    _mm256_loadu_pd(f.ak_re[k].as_ptr()),
+                    _mm256_loadu_pd(f.ak_im[k].as_ptr()),
                 )
             };
+            // E_b A_k as c64's product.
+            pr = _mm256_sub_pd(_mm256_mul_pd(er, ar), _mm256_mul_pd(ei, ai));
+            pi = _mm256_add_pd(_mm256_mul_pd(er, ai), _mm256_mul_pd(ei, ar));
+            last = k;
+        }
+        let a = &coef[i];
+        let c = |k: usize| _mm256_set1_pd(a[k]);
+        for (acc, v) in acc.iter_mut().zip(&vs) {
+            let q = v[i];
             let (qr, qi) = (_mm256_set1_pd(q.re), _mm256_set1_pd(q.im));
             let x = _mm256_sub_pd(_mm256_mul_pd(pr, qr), _mm256_mul_pd(pi, qi));
             let y = _mm256_add_pd(_mm256_mul_pd(pr, qi), _mm256_mul_pd(pi, qr));
-            let c = |k: usize| _mm256_set1_pd(a[k]);
             acc[0] = _mm256_add_pd(acc[0], _mm256_sub_pd(_mm256_mul_pd(c(0), x), _mm256_mul_pd(c(1), y)));
             acc[1] = _mm256_add_pd(acc[1], _mm256_mul_pd(c(2), x));
             acc[2] = _mm256_add_pd(acc[2], _mm256_mul_pd(c(3), x));
@@ -1006,39 +1098,38 @@ unsafe fn read_avx(blocks: &[TBlock], grp: &Group, of: impl Fn(&TBlock) -> &Vec<
             acc[4] = _mm256_add_pd(acc[4], _mm256_mul_pd(c(6), y));
             acc[5] = _mm256_sub_pd(acc[5], _mm256_mul_pd(c(5), y));
         }
-        let w = _mm256_set1_pd(blk.weight);
-        for k in 0..6 {
-            out[k] = _mm256_add_pd(out[k], _mm256_mul_pd(w, acc[k]));
-        }
-        off += nb;
     }
-    let mut res = [[0.0; LANES]; 6];
-    for k in 0..6 {
-        // SAFETY: res[k] holds LANES = 4 values.
-        unsafe { _mm256_storeu_pd(res[k].as_mut_ptr(), out[k]) };
+    let mut res = [[[0.0; LANES]; 6]; N];
+    for (r, a) in res.iter_mut().zip(&acc) {
+        for k in 0..6 {
+            // SAFETY: r[k] holds LANES = 4 values.
+            unsafe { _mm256_storeu_pd(r[k].as_mut_ptr(), a[k]) };
+        }
     }
     res
 }
 
-/// [`read`] without AVX, and the definition of its sums: [`TimeTrack::pose_of`]'s, lane by
-/// lane.
+/// [`read_block`] without AVX, and the definition of its sums: [`TimeTrack::pose_of`]'s of one
+/// block, lane by lane.
 #[cfg_attr(target_arch = "x86_64", allow(dead_code))]
-fn read_body(blocks: &[TBlock], grp: &Group, of: impl Fn(&TBlock) -> &Vec<c64>) -> [[f64; LANES]; 6] {
-    let rail = grp.rail;
-    let mut out = [[0.0; LANES]; 6];
-    let mut off = 0;
-    for blk in blocks {
-        let nb = blk.waves.len();
-        let v = &of(blk)[rail * nb..(rail + 1) * nb];
-        let mut acc = [[0.0; LANES]; 6];
-        let phases = grp.re[off * LANES..(off + nb) * LANES]
-            .chunks_exact(LANES)
-            .zip(grp.im[off * LANES..(off + nb) * LANES].chunks_exact(LANES));
-        for ((a, q), (pr, pi)) in blk.coef[rail].iter().zip(v).zip(phases) {
+fn read_block_body<const N: usize>(
+    vs: [&[c64]; N],
+    coef: &[[f64; 7]],
+    kidx: &[usize],
+    f: &Factors,
+    b: usize,
+) -> [[[f64; LANES]; 6]; N] {
+    let mut acc = [[[0.0; LANES]; 6]; N];
+    let (er, ei) = (f.eb_re[b], f.eb_im[b]);
+    for (i, (a, &k)) in coef.iter().zip(kidx).enumerate() {
+        let (ar, ai) = (f.ak_re[k], f.ak_im[k]);
+        for (acc, v) in acc.iter_mut().zip(&vs) {
+            let q = v[i];
             for l in 0..LANES {
-                // ph q as c64's product, then accumulate().
-                let re = pr[l] * q.re - pi[l] * q.im;
-                let im = pr[l] * q.im + pi[l] * q.re;
+                // ph = E_b A_k and ph q as c64's products, then accumulate().
+                let (pr, pi) = (er[l] * ar[l] - ei[l] * ai[l], er[l] * ai[l] + ei[l] * ar[l]);
+                let re = pr * q.re - pi * q.im;
+                let im = pr * q.im + pi * q.re;
                 acc[0][l] += a[0] * re - a[1] * im;
                 acc[1][l] += a[2] * re;
                 acc[2][l] += a[3] * re;
@@ -1047,134 +1138,232 @@ fn read_body(blocks: &[TBlock], grp: &Group, of: impl Fn(&TBlock) -> &Vec<c64>) 
                 acc[5][l] -= a[5] * im;
             }
         }
-        for k in 0..6 {
-            for l in 0..LANES {
-                out[k][l] += blk.weight * acc[k][l];
-            }
-        }
-        off += nb;
     }
-    out
+    acc
 }
 
-/// Adds the group's loads `q` (component, lane) of the lanes `used` to every block, lane by
-/// lane [`TimeTrack::add_load`]'s products.
+/// Adds a group's loads `q` (component, lane) of the lanes `used` to one block's rows of the
+/// group's rail (`target`: z̈ or f_next), lane by lane [`TimeTrack::add_load`]'s products, the
+/// lanes added in order.
 #[inline]
-fn add_group(blocks: &mut [TBlock], grp: &Group, q: &[[f64; LANES]; 6], used: &[bool; LANES], into_next: bool) {
+fn add_block(
+    target: &mut [c64],
+    coef: &[[f64; 7]],
+    kidx: &[usize],
+    f: &Factors,
+    b: usize,
+    q: &[[f64; LANES]; 6],
+    used: &[bool; LANES],
+) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx") {
         // SAFETY: the processor has AVX, checked just above.
-        unsafe { add_group_avx(blocks, grp, q, used, into_next) };
+        unsafe { add_block_avx(target, coef, kidx, f, b, q, used) };
         return;
     }
-    add_group_body(blocks, grp, q, used, into_next);
+    add_block_body(target, coef, kidx, f, b, q, used);
 }
 
-/// [`add_group`] in AVX: the lanes' contributions in one register, the unused lanes' set to
+/// [`add_block`] in AVX: the lanes' contributions in one register, the unused lanes' set to
 /// −0 (which leaves any sum as it is), then added to each row in the lanes' order; the same
-/// products and sums as [`add_group_body`] (no fused multiply–add).
+/// products and sums as [`add_block_body`] (no fused multiply–add).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-unsafe fn add_group_avx(
-    blocks: &mut [TBlock],
-    grp: &Group,
+unsafe fn add_block_avx(
+    target: &mut [c64],
+    coef: &[[f64; 7]],
+    kidx: &[usize],
+    f: &Factors,
+    b: usize,
     q: &[[f64; LANES]; 6],
     used: &[bool; LANES],
-    into_next: bool,
 ) {
     use std::arch::x86_64::*;
-    let rail = grp.rail;
+    let nb = coef.len();
+    assert!(kidx.len() >= nb && target.len() >= nb);
     // SAFETY (the loads and stores below): every array read or written holds LANES = 4 values.
     let [qx, qy, qz, mx, my, mz] = q.map(|c| unsafe { _mm256_loadu_pd(c.as_ptr()) });
     let mask = used.map(|u| if u { f64::from_bits(u64::MAX) } else { 0.0 });
     let mask = unsafe { _mm256_loadu_pd(mask.as_ptr()) };
     let neg = _mm256_set1_pd(-0.0);
-    let mut off = 0;
-    for blk in blocks {
-        let nb = blk.waves.len();
-        let rows = rail * nb..(rail + 1) * nb;
-        let target = if into_next {
-            &mut blk.f_next[rows]
-        } else {
-            &mut blk.zdd[rows]
-        };
-        let coef = &blk.coef[rail][..nb];
-        let re = &grp.re[off * LANES..(off + nb) * LANES];
-        let im = &grp.im[off * LANES..(off + nb) * LANES];
-        for (i, t) in target.iter_mut().enumerate() {
-            let a = &coef[i];
-            let c = |k: usize| _mm256_set1_pd(a[k]);
-            // SAFETY: re and im hold nb · LANES values, read LANES at i · LANES.
-            let (pr, pi) = unsafe {
+    let zero = _mm256_setzero_pd();
+    let (er, ei) = unsafe {
+        (
+            _mm256_loadu_pd(f.eb_re[b].as_ptr()),
+            _mm256_loadu_pd(f.eb_im[b].as_ptr()),
+        )
+    };
+    let (mut pr, mut p_im) = (zero, zero);
+    let mut last = usize::MAX;
+    for (i, t) in target.iter_mut().take(nb).enumerate() {
+        let k = kidx[i];
+        if k != last {
+            let (ar, ai) = unsafe {
                 (
-                    _mm256_loadu_pd(re.as_ptr().add(i * LANES)),
-                    _mm256_loadu_pd(im.as_ptr().add(i * LANES)),
+                    _mm256_loadu_pd(f.ak_re[k].as_ptr()),
+                    _mm256_loadu_pd(f.ak_im[k].as_ptr()),
                 )
             };
-            let g_re = _mm256_add_pd(
-                _mm256_add_pd(
-                    _mm256_add_pd(_mm256_mul_pd(c(0), qx), _mm256_mul_pd(c(2), qy)),
-                    _mm256_mul_pd(c(3), qz),
-                ),
-                _mm256_mul_pd(c(4), mx),
-            );
-            let g_im = _mm256_sub_pd(
-                _mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(-a[1]), qx), _mm256_mul_pd(c(6), my)),
-                _mm256_mul_pd(c(5), mz),
-            );
-            let p_im = _mm256_xor_pd(pi, neg);
-            let cr = _mm256_sub_pd(_mm256_mul_pd(pr, g_re), _mm256_mul_pd(p_im, g_im));
-            let ci = _mm256_add_pd(_mm256_mul_pd(pr, g_im), _mm256_mul_pd(p_im, g_re));
-            let (cr, ci) = (_mm256_blendv_pd(neg, cr, mask), _mm256_blendv_pd(neg, ci, mask));
-            // The lanes as (re, im) pairs: lanes 0, 2 in `even`, 1, 3 in `odd`.
-            let even = _mm256_unpacklo_pd(cr, ci);
-            let odd = _mm256_unpackhi_pd(cr, ci);
-            let tp = (t as *mut c64).cast::<f64>();
-            // SAFETY: c64 is two f64 (re, im) side by side.
-            unsafe {
-                let mut v = _mm_loadu_pd(tp);
-                v = _mm_add_pd(v, _mm256_castpd256_pd128(even));
-                v = _mm_add_pd(v, _mm256_castpd256_pd128(odd));
-                v = _mm_add_pd(v, _mm256_extractf128_pd::<1>(even));
-                v = _mm_add_pd(v, _mm256_extractf128_pd::<1>(odd));
-                _mm_storeu_pd(tp, v);
-            }
+            // E_b A_k as c64's product, then its conjugate.
+            pr = _mm256_sub_pd(_mm256_mul_pd(er, ar), _mm256_mul_pd(ei, ai));
+            let pi = _mm256_add_pd(_mm256_mul_pd(er, ai), _mm256_mul_pd(ei, ar));
+            p_im = _mm256_xor_pd(pi, neg);
+            last = k;
         }
-        off += nb;
+        let a = &coef[i];
+        let c = |k: usize| _mm256_set1_pd(a[k]);
+        let g_re = _mm256_add_pd(
+            _mm256_add_pd(
+                _mm256_add_pd(_mm256_mul_pd(c(0), qx), _mm256_mul_pd(c(2), qy)),
+                _mm256_mul_pd(c(3), qz),
+            ),
+            _mm256_mul_pd(c(4), mx),
+        );
+        let g_im = _mm256_sub_pd(
+            _mm256_add_pd(_mm256_mul_pd(_mm256_set1_pd(-a[1]), qx), _mm256_mul_pd(c(6), my)),
+            _mm256_mul_pd(c(5), mz),
+        );
+        let cr = _mm256_sub_pd(_mm256_mul_pd(pr, g_re), _mm256_mul_pd(p_im, g_im));
+        let ci = _mm256_add_pd(_mm256_mul_pd(pr, g_im), _mm256_mul_pd(p_im, g_re));
+        let (cr, ci) = (_mm256_blendv_pd(neg, cr, mask), _mm256_blendv_pd(neg, ci, mask));
+        // The lanes as (re, im) pairs: lanes 0, 2 in `even`, 1, 3 in `odd`.
+        let even = _mm256_unpacklo_pd(cr, ci);
+        let odd = _mm256_unpackhi_pd(cr, ci);
+        let tp = (t as *mut c64).cast::<f64>();
+        // SAFETY: c64 is two f64 (re, im) side by side.
+        unsafe {
+            let mut v = _mm_loadu_pd(tp);
+            v = _mm_add_pd(v, _mm256_castpd256_pd128(even));
+            v = _mm_add_pd(v, _mm256_castpd256_pd128(odd));
+            v = _mm_add_pd(v, _mm256_extractf128_pd::<1>(even));
+            v = _mm_add_pd(v, _mm256_extractf128_pd::<1>(odd));
+            _mm_storeu_pd(tp, v);
+        }
     }
 }
 
-/// [`add_group`] without AVX, and the definition of its sums: [`TimeTrack::add_load`]'s, lane
-/// by lane, the lanes added in order.
+/// [`add_block`] without AVX, and the definition of its sums: [`TimeTrack::add_load`]'s of one
+/// block, lane by lane, the lanes added in order.
 #[cfg_attr(target_arch = "x86_64", allow(dead_code))]
-fn add_group_body(blocks: &mut [TBlock], grp: &Group, q: &[[f64; LANES]; 6], used: &[bool; LANES], into_next: bool) {
-    let rail = grp.rail;
+fn add_block_body(
+    target: &mut [c64],
+    coef: &[[f64; 7]],
+    kidx: &[usize],
+    f: &Factors,
+    b: usize,
+    q: &[[f64; LANES]; 6],
+    used: &[bool; LANES],
+) {
     let [qx, qy, qz, mx, my, mz] = q;
-    let mut off = 0;
-    for blk in blocks {
-        let nb = blk.waves.len();
-        let rows = rail * nb..(rail + 1) * nb;
-        let target = if into_next {
-            &mut blk.f_next[rows]
-        } else {
-            &mut blk.zdd[rows]
-        };
-        let phases = grp.re[off * LANES..(off + nb) * LANES]
-            .chunks_exact(LANES)
-            .zip(grp.im[off * LANES..(off + nb) * LANES].chunks_exact(LANES));
-        for ((t, a), (pr, pi)) in target.iter_mut().zip(&blk.coef[rail]).zip(phases) {
-            for l in 0..LANES {
-                if used[l] {
-                    let g_re = a[0] * qx[l] + a[2] * qy[l] + a[3] * qz[l] + a[4] * mx[l];
-                    let g_im = -a[1] * qx[l] + a[6] * my[l] - a[5] * mz[l];
-                    // conj(ph) g, as c64's product.
-                    let (p_re, p_im) = (pr[l], -pi[l]);
-                    t.re += p_re * g_re - p_im * g_im;
-                    t.im += p_re * g_im + p_im * g_re;
-                }
+    let (er, ei) = (f.eb_re[b], f.eb_im[b]);
+    for ((t, a), &k) in target.iter_mut().zip(coef).zip(kidx) {
+        let (ar, ai) = (f.ak_re[k], f.ak_im[k]);
+        for l in 0..LANES {
+            if used[l] {
+                let g_re = a[0] * qx[l] + a[2] * qy[l] + a[3] * qz[l] + a[4] * mx[l];
+                let g_im = -a[1] * qx[l] + a[6] * my[l] - a[5] * mz[l];
+                // conj(E_b A_k) g, as c64's products.
+                let (p_re, p_im) = (er[l] * ar[l] - ei[l] * ai[l], -(er[l] * ai[l] + ei[l] * ar[l]));
+                t.re += p_re * g_re - p_im * g_im;
+                t.im += p_re * g_im + p_im * g_re;
             }
         }
-        off += nb;
+    }
+}
+
+/// The step's constants: h, a₀ = 4/h², a₁ = 4/h, a₂ = 2/h, c_p/γ and c_p a₀/γ (module docs).
+struct StepConsts {
+    h: f64,
+    a0: f64,
+    a1: f64,
+    a2: f64,
+    cg: f64,
+    beta: f64,
+}
+
+/// [`TimeTrack::begin_step`] of one block: its free part y = S⁻¹ r₀ and v = a₂ z + ż.
+fn begin_block(blk: &mut TBlock, scratch: &mut [Vec<f64>; 4], c: &StepConsts) {
+    let (a0, a1, a2, cg, beta) = (c.a0, c.a1, c.a2, c.cg, c.beta);
+    let [g_re, g_im, acc_re, acc_im] = scratch;
+    let n = blk.n;
+    let nr = n - 6;
+    // v = a₂ z + ż, g = M (u − β v) + D v / γ (the rails' D diagonal, the sleeper's
+    // 6 × 6 below).
+    let (g_re, g_im) = (&mut g_re[..n + 4], &mut g_im[..n + 4]);
+    let rows = (blk.z.iter().zip(&blk.zd).zip(&blk.zdd))
+        .zip(blk.m.iter().zip(blk.v.iter_mut()))
+        .zip(g_re.iter_mut().zip(g_im.iter_mut()));
+    let d = blk.d_rail.iter().map(Some).chain(std::iter::repeat(None));
+    for (((((z, zd), zdd), (m, vo)), (gr, gi)), d) in rows.zip(d) {
+        let v = *z * a2 + *zd;
+        let u = *z * a0 + *zd * a1 + *zdd;
+        let mut g = (u - v * beta) * *m;
+        if let Some(d) = d {
+            g += v * *d;
+        }
+        *vo = v;
+        *gr = g.re;
+        *gi = g.im;
+    }
+    for (a, row) in blk.d_sleeper.iter().enumerate() {
+        let mut g = c64::new(0.0, 0.0);
+        for (d, v) in row.iter().zip(&blk.v[nr..n]) {
+            g += *v * *d;
+        }
+        g_re[nr + a] += g.re;
+        g_im[nr + a] += g.im;
+    }
+    // y = (c_p/γ) v + D R (D^H g).
+    for &i in &blk.odd {
+        (g_re[i], g_im[i]) = (g_im[i], -g_re[i]);
+    }
+    g_re[n..].fill(0.0);
+    g_im[n..].fill(0.0);
+    acc_re[..n + 4].fill(0.0);
+    acc_im[..n + 4].fill(0.0);
+    sym_gaxpy(n, n, &blk.sinv, g_re, g_im, acc_re, acc_im);
+    for &i in &blk.odd {
+        (acc_re[i], acc_im[i]) = (-acc_im[i], acc_re[i]);
+    }
+    for ((y, v), (ar, ai)) in blk.y.iter_mut().zip(&blk.v).zip(acc_re.iter().zip(acc_im.iter())) {
+        *y = *v * cg + c64::new(*ar, *ai);
+    }
+}
+
+/// [`TimeTrack::finish_step`] of one block (its `f_next` holding the loads at t + h).
+fn finish_block(blk: &mut TBlock, scratch: &mut [Vec<f64>; 4], c: &StepConsts) {
+    let (h, a0, a1) = (c.h, c.a0, c.a1);
+    let [f_re, f_im, acc_re, acc_im] = scratch;
+    let n = blk.n;
+    let nr = 2 * blk.waves.len();
+    // f_next lives on the rail rows only: the first nr columns of R⁻¹. In D^H's frame:
+    // D^H z = D^H y + R⁻¹ D^H f.
+    for ((f, r), i) in blk.f_next[..nr].iter().zip(f_re.iter_mut()).zip(f_im.iter_mut()) {
+        *r = f.re;
+        *i = f.im;
+    }
+    f_re[nr..n + 4].fill(0.0);
+    f_im[nr..n + 4].fill(0.0);
+    for ((y, r), i) in blk.y.iter().zip(acc_re.iter_mut()).zip(acc_im.iter_mut()) {
+        *r = y.re;
+        *i = y.im;
+    }
+    for &i in &blk.odd {
+        (f_re[i], f_im[i]) = (f_im[i], -f_re[i]);
+        (acc_re[i], acc_im[i]) = (acc_im[i], -acc_re[i]);
+    }
+    sym_gaxpy(n, nr, &blk.sinv, f_re, f_im, acc_re, acc_im);
+    for &i in &blk.odd {
+        (acc_re[i], acc_im[i]) = (-acc_im[i], acc_re[i]);
+    }
+    let rows =
+        (blk.z.iter_mut().zip(blk.zd.iter_mut()).zip(blk.zdd.iter_mut())).zip(acc_re[..n].iter().zip(&acc_im[..n]));
+    for (((z, zd), zdd), (ar, ai)) in rows {
+        let acc = c64::new(*ar, *ai);
+        let znew = (acc - *z) * a0 - *zd * a1 - *zdd;
+        *zd += (*zdd + znew) * (h / 2.0);
+        *zdd = znew;
+        *z = acc;
     }
 }
 

@@ -430,7 +430,6 @@ impl TrackModel for FlexibleTrack {
             .zip(&q_now)
             .map(|(w, q)| std::array::from_fn(|k| q[k] - w.used[k]))
             .collect();
-        self.time.correct_starts(&self.heads, &delta);
         // The contacts' linearisations and the wheels' reconstructed motion over the step.
         let mut lins = Vec::with_capacity(nw);
         for (i, c) in contacts.iter().enumerate().take(nw) {
@@ -461,14 +460,11 @@ impl TrackModel for FlexibleTrack {
             });
             lins.push((lin.stiffness, lin.damping, v_wheel));
         }
-        // The step: the free response, the loads at t_{n+1} with the track's response, the rest.
-        self.time.begin_step();
-        for i in 0..nw {
-            let x1 = self.x_at(i, n + 1);
-            self.time.place(&mut self.heads, i, x1);
-        }
+        // The step: the loads' correction at t_n, the free response, the loads at t_{n+1} with
+        // the track's response, the rest.
+        let x_next: Vec<f64> = (0..nw).map(|i| self.x_at(i, n + 1)).collect();
         let mut frees = vec![([0.0; 6], [0.0; 6]); nw];
-        self.time.free_poses(&self.heads, &mut frees);
+        self.time.begin_step_set(&mut self.heads, &delta, &x_next, &mut frees);
         let mut loads: Vec<[f64; 6]> = Vec::with_capacity(nw);
         for (i, (pf, hz)) in frees.iter().enumerate() {
             let x1 = self.x_at(i, n + 1);
@@ -498,9 +494,8 @@ impl TrackModel for FlexibleTrack {
             loads.push(std::array::from_fn(|k| q[k]));
             self.wheels[i].used = q;
         }
-        self.time.end_step_set(&self.heads, &loads);
         let mut poses = vec![[0.0; 6]; nw];
-        self.time.poses(&self.heads, &mut poses);
+        self.time.end_step_set(&self.heads, &loads, &mut poses);
         for ((w, p), (_, hz)) in self.wheels.iter_mut().zip(&poses).zip(&frees) {
             let p = Vector6::from_column_slice(p);
             w.rate = p * a2 - Vector6::from_column_slice(hz);

@@ -405,8 +405,8 @@ fn one_product_step_is_the_two_product_step() {
     }
 }
 
-/// The batched wheel passes ([`HeadSet`]: free poses, start corrections, the step's loads,
-/// poses) are the wheel-by-wheel ones to the bit: two rings integrated side by side for 200
+/// The batched, fused sweeps ([`HeadSet`]: start corrections, free part and free poses; the
+/// step's loads, its end and the poses) are the wheel-by-wheel functions to the bit: two rings integrated side by side for 200
 /// steps under nine moving wheels (six on the left rail: two groups; three on the right: a
 /// group with an unused lane), some wheels' start corrections zero.
 #[test]
@@ -445,15 +445,13 @@ fn batched_passes_are_the_single_ones() {
                 single.correct_start(rails[i], &hs[i], d);
             }
         }
-        batched.correct_starts(&set, &delta);
         single.begin_step();
-        batched.begin_step();
         for i in 0..nw {
             single.head_shapes(x_at(i, n + 1), &mut tab, &mut hs[i]);
-            batched.place(&mut set, i, x_at(i, n + 1));
         }
+        let x_next: Vec<f64> = (0..nw).map(|i| x_at(i, n + 1)).collect();
         let mut frees = vec![([0.0; 6], [0.0; 6]); nw];
-        batched.free_poses(&set, &mut frees);
+        batched.begin_step_set(&mut set, &delta, &x_next, &mut frees);
         for i in 0..nw {
             assert_eq!(
                 single.free_pose(rails[i], &hs[i]),
@@ -466,9 +464,8 @@ fn batched_passes_are_the_single_ones() {
             .collect();
         let at: Vec<(usize, &[c64], [f64; 6])> = (0..nw).map(|i| (rails[i], hs[i].as_slice(), loads[i])).collect();
         single.end_step_at(&at);
-        batched.end_step_set(&set, &loads);
         let mut poses = vec![[0.0; 6]; nw];
-        batched.poses(&set, &mut poses);
+        batched.end_step_set(&set, &loads, &mut poses);
         for i in 0..nw {
             let p = single.pose_at(rails[i], &hs[i]);
             assert_eq!(p, poses[i], "step {n}, wheel {i}: pose");
