@@ -935,7 +935,12 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
         let mut rate = pose.clone();
         let c = self.consts();
         let TimeTrack { blocks, scratch, .. } = self;
-        for (b, blk) in blocks.iter_mut().enumerate() {
+        blocks.iter().take(PREFETCH_AHEAD).for_each(prefetch_block);
+        for b in 0..blocks.len() {
+            if let Some(ahead) = blocks.get(b + PREFETCH_AHEAD) {
+                prefetch_block(ahead);
+            }
+            let blk = &mut blocks[b];
             let nb = blk.waves.len();
             for (grp, (q, used)) in set.groups.iter().zip(&lanes) {
                 if used.iter().any(|u| *u) {
@@ -982,6 +987,7 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
         let mut pose = vec![[[0.0; LANES]; 6]; set.groups.len()];
         let c = self.consts();
         let TimeTrack { blocks, scratch, .. } = self;
+        // The blocks' data are in the cache from the first sweep: no prefetch.
         for (b, blk) in blocks.iter_mut().enumerate() {
             let nb = blk.waves.len();
             blk.f_next.iter_mut().for_each(|v| *v = c64::new(0.0, 0.0));
@@ -1011,6 +1017,46 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
             }
         }
     }
+}
+
+/// How many blocks ahead of the one in work the sweeps prefetch.
+const PREFETCH_AHEAD: usize = 1;
+
+/// Asks the processor to fetch a block's data of the step into the cache (software prefetch,
+/// a hint without effect on the results): S⁻¹, the shape coefficients and the states, every
+/// 64-byte line. A run's track process finds them evicted by the other processes at the start
+/// of its step; the hardware's own prefetch does not look ahead across the blocks' separate
+/// arrays.
+#[inline]
+fn prefetch_block(blk: &TBlock) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        fn lines<T>(v: &[T]) {
+            use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+            let p = v.as_ptr().cast::<i8>();
+            let bytes = std::mem::size_of_val(v);
+            let mut off = 0;
+            while off < bytes {
+                // SAFETY: a prefetch reads nothing; the address lies within v.
+                unsafe { _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(off)) };
+                off += 64;
+            }
+        }
+        lines(&blk.sinv);
+        lines(&blk.coef[0]);
+        lines(&blk.coef[1]);
+        lines(&blk.z);
+        lines(&blk.zd);
+        lines(&blk.zdd);
+        lines(&blk.y);
+        lines(&blk.v);
+        lines(&blk.f_next);
+        lines(&blk.m);
+        lines(&blk.d_rail);
+        lines(&blk.kidx);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = blk;
 }
 
 fn lane(v: &[[f64; LANES]; 6], l: usize) -> [f64; 6] {
