@@ -61,7 +61,8 @@
 //! velocity under the wheel are the modal sums at x. For a set of wheels ([`HeadSet`]) these
 //! sums and loads are taken four wheels of a rail at a time, each wave's coefficients and state
 //! read once for the four, with the single wheel's products and sums lane by lane (the same
-//! results to the bit).
+//! results to the bit), and a step is two sweeps over the blocks, each doing all of a block's
+//! work at once ([`TimeTrack::begin_step_set`], [`TimeTrack::end_step_set`]).
 
 use std::ops::Deref;
 
