@@ -125,10 +125,10 @@ struct TBlock {
     z: Vec<c64>,
     zd: Vec<c64>,
     zdd: Vec<c64>,
-    /// The free part S⁻¹ r₀ of the step in progress ([`TimeTrack::begin_step`]), and
-    /// v = a₂ z + ż of its start (read by [`TimeTrack::free_poses`]).
+    /// The free part S⁻¹ r₀ of the step in progress ([`TimeTrack::begin_step`]), and the
+    /// loads at t + h of the wheel-by-wheel functions ([`TimeTrack::end_step_at`]; the sweeps
+    /// of [`HeadSet`] take theirs in scratch, as v = a₂ z + ż).
     y: Vec<c64>,
-    v: Vec<c64>,
     f_next: Vec<c64>,
     /// M and K (for the energy, the statics and the initial acceleration).
     m: Vec<f64>,
@@ -147,6 +147,10 @@ pub struct TimeTrack<R: Deref<Target = RingTrack>> {
     beta: f64,
     /// Scratch of the products: the right-hand side and the accumulators, real and imaginary.
     scratch: [Vec<f64>; 4],
+    /// Scratch of one block: v = a₂ z + ż of the step's start, and the loads at t + h of the
+    /// sweeps.
+    vs: Vec<c64>,
+    fs: Vec<c64>,
     /// Highest |c| of the rail waves, and the highest |k| of c = b + k n_S over the
     /// integrated blocks b ([`TimeTrack::factors`]).
     cmax: usize,
@@ -304,7 +308,6 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
                 zd: zero.clone(),
                 zdd: zero.clone(),
                 y: zero.clone(),
-                v: zero.clone(),
                 f_next: zero,
                 m,
                 k,
@@ -321,6 +324,8 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
             cp_gamma: cp / gamma,
             beta: cp * 4.0 / (h * h) / gamma,
             scratch: std::array::from_fn(|_| vec![0.0; largest]),
+            vs: vec![c64::new(0.0, 0.0); largest],
+            fs: vec![c64::new(0.0, 0.0); largest],
             cmax,
             kmax,
         })
@@ -498,7 +503,7 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
     pub fn begin_step(&mut self) {
         let c = self.consts();
         for blk in &mut self.blocks {
-            begin_block(blk, &mut self.scratch, &c);
+            begin_block(blk, &mut self.scratch, &mut self.vs, &c);
         }
     }
 
@@ -590,7 +595,9 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
     fn finish_step(&mut self) {
         let c = self.consts();
         for blk in &mut self.blocks {
-            finish_block(blk, &mut self.scratch, &c);
+            let f = std::mem::take(&mut blk.f_next);
+            finish_block(blk, &f, &mut self.scratch, &c);
+            blk.f_next = f;
         }
         self.t += self.h;
     }
@@ -935,7 +942,9 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
         let mut pose = vec![[[0.0; LANES]; 6]; set.groups.len()];
         let mut rate = pose.clone();
         let c = self.consts();
-        let TimeTrack { blocks, scratch, .. } = self;
+        let TimeTrack {
+            blocks, scratch, vs, ..
+        } = self;
         blocks.iter().take(PREFETCH_AHEAD).for_each(prefetch_block);
         for b in 0..blocks.len() {
             if let Some(ahead) = blocks.get(b + PREFETCH_AHEAD) {
@@ -957,17 +966,11 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
                     );
                 }
             }
-            begin_block(blk, scratch, &c);
+            begin_block(blk, scratch, vs, &c);
             for (g, grp) in set.groups.iter().enumerate() {
                 let r = grp.rail;
                 let rows = r * nb..(r + 1) * nb;
-                let [p, w] = read_block(
-                    [&blk.y[rows.clone()], &blk.v[rows]],
-                    &blk.coef[r],
-                    &blk.kidx,
-                    &grp.next,
-                    b,
-                );
+                let [p, w] = read_block([&blk.y[rows.clone()], &vs[rows]], &blk.coef[r], &blk.kidx, &grp.next, b);
                 add_weighted(&mut pose[g], blk.weight, &p);
                 add_weighted(&mut rate[g], blk.weight, &w);
             }
@@ -987,15 +990,18 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
         let lanes: Vec<_> = set.groups.iter().map(|g| lanes_of(g, loads, false)).collect();
         let mut pose = vec![[[0.0; LANES]; 6]; set.groups.len()];
         let c = self.consts();
-        let TimeTrack { blocks, scratch, .. } = self;
+        let TimeTrack {
+            blocks, scratch, fs, ..
+        } = self;
         // The blocks' data are in the cache from the first sweep: no prefetch.
         for (b, blk) in blocks.iter_mut().enumerate() {
             let nb = blk.waves.len();
-            blk.f_next.iter_mut().for_each(|v| *v = c64::new(0.0, 0.0));
+            let f = &mut fs[..2 * nb];
+            f.fill(c64::new(0.0, 0.0));
             for (grp, (q, used)) in set.groups.iter().zip(&lanes) {
                 let r = grp.rail;
                 add_block(
-                    &mut blk.f_next[r * nb..(r + 1) * nb],
+                    &mut f[r * nb..(r + 1) * nb],
                     &blk.coef[r],
                     &blk.kidx,
                     &grp.now,
@@ -1004,7 +1010,7 @@ impl<R: Deref<Target = RingTrack>> TimeTrack<R> {
                     used,
                 );
             }
-            finish_block(blk, scratch, &c);
+            finish_block(blk, f, scratch, &c);
             for (g, grp) in set.groups.iter().enumerate() {
                 let r = grp.rail;
                 let [p] = read_block([&blk.z[r * nb..(r + 1) * nb]], &blk.coef[r], &blk.kidx, &grp.now, b);
@@ -1050,8 +1056,6 @@ fn prefetch_block(blk: &TBlock) {
         lines(&blk.zd);
         lines(&blk.zdd);
         lines(&blk.y);
-        lines(&blk.v);
-        lines(&blk.f_next);
         lines(&blk.m);
         lines(&blk.d_rail);
         lines(&blk.kidx);
@@ -1328,8 +1332,9 @@ struct StepConsts {
     beta: f64,
 }
 
-/// [`TimeTrack::begin_step`] of one block: its free part y = S⁻¹ r₀ and v = a₂ z + ż.
-fn begin_block(blk: &mut TBlock, scratch: &mut [Vec<f64>; 4], c: &StepConsts) {
+/// [`TimeTrack::begin_step`] of one block: its free part y = S⁻¹ r₀, and v = a₂ z + ż in
+/// `vs` (its first n values).
+fn begin_block(blk: &mut TBlock, scratch: &mut [Vec<f64>; 4], vs: &mut [c64], c: &StepConsts) {
     let (a0, a1, a2, cg, beta) = (c.a0, c.a1, c.a2, c.cg, c.beta);
     let [g_re, g_im, acc_re, acc_im] = scratch;
     let n = blk.n;
@@ -1338,7 +1343,7 @@ fn begin_block(blk: &mut TBlock, scratch: &mut [Vec<f64>; 4], c: &StepConsts) {
     // 6 × 6 below).
     let (g_re, g_im) = (&mut g_re[..n + 4], &mut g_im[..n + 4]);
     let rows = (blk.z.iter().zip(&blk.zd).zip(&blk.zdd))
-        .zip(blk.m.iter().zip(blk.v.iter_mut()))
+        .zip(blk.m.iter().zip(vs.iter_mut()))
         .zip(g_re.iter_mut().zip(g_im.iter_mut()));
     let d = blk.d_rail.iter().map(Some).chain(std::iter::repeat(None));
     for (((((z, zd), zdd), (m, vo)), (gr, gi)), d) in rows.zip(d) {
@@ -1354,7 +1359,7 @@ fn begin_block(blk: &mut TBlock, scratch: &mut [Vec<f64>; 4], c: &StepConsts) {
     }
     for (a, row) in blk.d_sleeper.iter().enumerate() {
         let mut g = c64::new(0.0, 0.0);
-        for (d, v) in row.iter().zip(&blk.v[nr..n]) {
+        for (d, v) in row.iter().zip(&vs[nr..n]) {
             g += *v * *d;
         }
         g_re[nr + a] += g.re;
@@ -1372,20 +1377,20 @@ fn begin_block(blk: &mut TBlock, scratch: &mut [Vec<f64>; 4], c: &StepConsts) {
     for &i in &blk.odd {
         (acc_re[i], acc_im[i]) = (-acc_im[i], acc_re[i]);
     }
-    for ((y, v), (ar, ai)) in blk.y.iter_mut().zip(&blk.v).zip(acc_re.iter().zip(acc_im.iter())) {
+    for ((y, v), (ar, ai)) in blk.y.iter_mut().zip(&vs[..n]).zip(acc_re.iter().zip(acc_im.iter())) {
         *y = *v * cg + c64::new(*ar, *ai);
     }
 }
 
-/// [`TimeTrack::finish_step`] of one block (its `f_next` holding the loads at t + h).
-fn finish_block(blk: &mut TBlock, scratch: &mut [Vec<f64>; 4], c: &StepConsts) {
+/// [`TimeTrack::finish_step`] of one block with its loads at t + h on the rail rows `f_next`.
+fn finish_block(blk: &mut TBlock, f_next: &[c64], scratch: &mut [Vec<f64>; 4], c: &StepConsts) {
     let (h, a0, a1) = (c.h, c.a0, c.a1);
     let [f_re, f_im, acc_re, acc_im] = scratch;
     let n = blk.n;
     let nr = 2 * blk.waves.len();
     // f_next lives on the rail rows only: the first nr columns of R⁻¹. In D^H's frame:
     // D^H z = D^H y + R⁻¹ D^H f.
-    for ((f, r), i) in blk.f_next[..nr].iter().zip(f_re.iter_mut()).zip(f_im.iter_mut()) {
+    for ((f, r), i) in f_next[..nr].iter().zip(f_re.iter_mut()).zip(f_im.iter_mut()) {
         *r = f.re;
         *i = f.im;
     }
