@@ -386,7 +386,7 @@ fn one_product_step_is_the_two_product_step() {
             fast.begin_step();
             reference.begin_step_reference();
             fast.end_step(&loads);
-            reference.end_step(&loads);
+            reference.end_step_reference(&loads);
             for (rail, xr) in [(0, x), (1, x + 0.3), (0, x + 2.1)] {
                 let (pf, vf) = fast.pose(rail, xr);
                 let (pr, vr) = reference.pose(rail, xr);
@@ -405,8 +405,8 @@ fn one_product_step_is_the_two_product_step() {
     }
 }
 
-/// The batched wheel passes ([`HeadSet`]: free poses, start corrections, the step's loads,
-/// poses) are the wheel-by-wheel ones to the bit: two rings integrated side by side for 200
+/// The batched, fused sweeps ([`HeadSet`]: start corrections, free part and free poses; the
+/// step's loads, its end and the poses) are the wheel-by-wheel functions to the bit: two rings integrated side by side for 200
 /// steps under nine moving wheels (six on the left rail: two groups; three on the right: a
 /// group with an unused lane), some wheels' start corrections zero.
 #[test]
@@ -445,15 +445,13 @@ fn batched_passes_are_the_single_ones() {
                 single.correct_start(rails[i], &hs[i], d);
             }
         }
-        batched.correct_starts(&set, &delta);
         single.begin_step();
-        batched.begin_step();
         for i in 0..nw {
             single.head_shapes(x_at(i, n + 1), &mut tab, &mut hs[i]);
-            batched.place(&mut set, i, x_at(i, n + 1));
         }
+        let x_next: Vec<f64> = (0..nw).map(|i| x_at(i, n + 1)).collect();
         let mut frees = vec![([0.0; 6], [0.0; 6]); nw];
-        batched.free_poses(&set, &mut frees);
+        batched.begin_step_set(&mut set, &delta, &x_next, &mut frees);
         for i in 0..nw {
             assert_eq!(
                 single.free_pose(rails[i], &hs[i]),
@@ -466,9 +464,8 @@ fn batched_passes_are_the_single_ones() {
             .collect();
         let at: Vec<(usize, &[c64], [f64; 6])> = (0..nw).map(|i| (rails[i], hs[i].as_slice(), loads[i])).collect();
         single.end_step_at(&at);
-        batched.end_step_set(&set, &loads);
         let mut poses = vec![[0.0; 6]; nw];
-        batched.poses(&set, &mut poses);
+        batched.end_step_set(&set, &loads, &mut poses);
         for i in 0..nw {
             let p = single.pose_at(rails[i], &hs[i]);
             assert_eq!(p, poses[i], "step {n}, wheel {i}: pose");
@@ -477,4 +474,24 @@ fn batched_passes_are_the_single_ones() {
     }
     assert!(moved > 1e-4, "the loads did not move the rails: {moved} m");
     assert_eq!(single.energy(), batched.energy());
+}
+
+/// The packed real S⁻¹ (module docs of [`super::integrate`], "S⁻¹ real and half") is the
+/// complex LU's S⁻¹ to round-off, and S times it is the identity, in every block of a 16- and
+/// a 128-sleeper ring (the latter with the bench's block sizes, up to 32 unknowns).
+#[test]
+fn packed_inverse_is_the_lu_inverse() {
+    for (sleepers, max_freq) in [(16, 3000.0), (128, 1000.0)] {
+        let t = track(sleepers, max_freq);
+        for damped in [true, false] {
+            let tt = TimeTrack::new(&t, 1e-4, damped).unwrap();
+            let (vs_lu, identity) = tt.packed_inverse_error();
+            println!("{sleepers} sleepers, damped {damped}: vs LU {vs_lu:e}, S S⁻¹ − I {identity:e}");
+            assert!(
+                vs_lu < 1e-12,
+                "{sleepers} sleepers: packed S⁻¹ off the LU's by {vs_lu:e}"
+            );
+            assert!(identity < 1e-10, "{sleepers} sleepers: S S⁻¹ − I = {identity:e}");
+        }
+    }
 }
