@@ -8,7 +8,6 @@
 mod cache;
 mod cmd;
 mod contact_plot;
-mod keepers;
 mod plot;
 mod procset;
 mod progress;

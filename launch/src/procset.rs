@@ -573,8 +573,6 @@ fn run_inner(
     settle_time: &mut Option<Duration>,
     progress: &mut dyn FnMut(u64),
 ) -> anyhow::Result<()> {
-    // CPUs kept from halting while the run lasts, if asked for (`crate::keepers`).
-    let _keepers = crate::keepers::requested()?.then(crate::keepers::Keepers::start);
     let ports = ports_slot.insert(LauncherPorts::open(plan.run_id, plan.contacts, plan.transport)?);
     let ports = &*ports;
     let board = ports.board.as_ref().map(|(_, name)| name.clone());
