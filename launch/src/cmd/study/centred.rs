@@ -80,8 +80,9 @@ pub fn run(study: &Study, config: Config, dir: &Path) -> anyhow::Result<CentredR
     Ok(out)
 }
 
-/// The first patch of `contact` at the last recorded step (`distributions/c<i>-p0-n<step>.csv`).
-fn last_patch(dir: &Path, contact: u32) -> Option<PatchMap> {
+/// The file of the first patch of `contact` at the last recorded step
+/// (`distributions/c<i>-p0-n<step>.csv`).
+pub fn last_patch_file(dir: &Path, contact: u32) -> Option<PathBuf> {
     let prefix = format!("c{contact}-p0-n");
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir.join("distributions"))
         .ok()?
@@ -94,7 +95,12 @@ fn last_patch(dir: &Path, contact: u32) -> Option<PatchMap> {
         })
         .collect();
     files.sort();
-    PatchMap::from_csv(&std::fs::read_to_string(files.last()?).ok()?)
+    files.pop()
+}
+
+/// The first patch of `contact` at the last recorded step.
+fn last_patch(dir: &Path, contact: u32) -> Option<PatchMap> {
+    PatchMap::from_csv(&std::fs::read_to_string(last_patch_file(dir, contact)?).ok()?)
 }
 
 /// Local maxima across the patch of `values` (per element): for each lateral column the

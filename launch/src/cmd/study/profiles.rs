@@ -24,7 +24,7 @@
 //! The vertical gap between the drawn profiles across the rail head shows how conformal the
 //! contact is: the rim–rail angle tilts it.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use nalgebra::{Rotation3, Vector3};
 use railcosim_contact::geometry::{Side, WheelsetGeometry, WheelsetPose};
@@ -87,22 +87,6 @@ pub fn reference_point(text: &str) -> Option<(Vector3<f64>, f64)> {
     Some((Vector3::new(nums[0], nums[1], nums[2]) * 1e-3, angle))
 }
 
-/// The last distribution file of contact 0 in a run folder.
-pub fn last_distribution(dir: &Path) -> Option<PathBuf> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir.join("distributions"))
-        .ok()?
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| {
-            p.file_name()
-                .and_then(|n| n.to_str())
-                .is_some_and(|n| n.starts_with("c0-p0-n") && n.ends_with(".csv"))
-        })
-        .collect();
-    files.sort();
-    files.pop()
-}
-
 /// The contact geometry at the end of the centred run in `dir` (None if the run recorded too
 /// little).
 pub fn read(dir: &Path) -> Option<ContactGeometry> {
@@ -117,7 +101,7 @@ pub fn read(dir: &Path) -> Option<ContactGeometry> {
         rail("z").unwrap_or(0.0),
         rail("roll").unwrap_or(0.0),
     ];
-    let text = std::fs::read_to_string(last_distribution(dir)?).ok()?;
+    let text = std::fs::read_to_string(super::centred::last_patch_file(dir, 0)?).ok()?;
     let (point, angle) = reference_point(&text)?;
     let map = PatchMap::from_csv(&text)?;
     let g = WheelsetGeometry::standard().ok()?;
