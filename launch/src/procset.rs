@@ -439,6 +439,20 @@ pub fn run(plan: &Plan, mut progress: impl FnMut(u64)) -> Outcome {
     let mut hung: Vec<Role> = Vec::new();
     let mut settle_time = None;
     let mut error = run_inner(plan, &mut ports, &mut parts, &mut hung, &mut settle_time, &mut progress).err();
+    // The last steps as they stand now: the watch saw them up to `WATCH_PERIOD` ago, and a
+    // failed run reports each role's last step.
+    if let Some(p) = &ports {
+        p.progress(plan.contacts, |role, step| {
+            if is_settle_step(step) {
+                return;
+            }
+            if let Some(part) = parts.iter_mut().find(|x| x.role == role)
+                && part.last_step.is_none_or(|s| step > s)
+            {
+                part.last_step = Some(step);
+            }
+        });
+    }
     let settle = parts
         .iter()
         .find_map(|p| p.settled.as_deref())

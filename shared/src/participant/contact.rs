@@ -122,7 +122,6 @@ pub(crate) fn run_contact_steps<M: ContactModel + ?Sized>(ctx: Context, model: &
         }
         Ok(())
     })();
-    drop(c);
     let run_dir = link.ctx.run_dir.clone();
     conclude(&mut link, steps, stepped, || model.finish(&run_dir))
 }

@@ -136,6 +136,8 @@ impl SideTable {
                 let slices = gap_slices(wheel, &wp, rail, &rp, samples);
                 let gaps: Vec<f64> = slices.iter().map(|s| s.map_or(f64::INFINITY, |s| s.gap)).collect();
                 let w = runs(&gaps, WINDOW_HEIGHT);
+                // No window: an empty span (the node stores no slices).
+                #[allow(clippy::reversed_empty_ranges)]
                 let span = match (w.first(), w.last()) {
                     (Some(a), Some(b)) => {
                         (a.0 as usize).saturating_sub(SPAN_MARGIN)..=(b.1 as usize + SPAN_MARGIN).min(gaps.len() - 1)
