@@ -15,7 +15,8 @@
 //! On 2 CPUs that is the vehicle with contacts 0, 3, 4, 7 on the first, the track with 1, 2,
 //! 5, 6 on the second: each CPU has two left and two right wheels, one of each of the leading
 //! wheelset (a hunting coach loads the flange of one side at a time, and the flange contact
-//! costs the most; all left wheels on one CPU would give it the flanges of half a cycle). Every participant built on the SDK pins itself when it opens its link
+//! costs the most; all left wheels on one CPU would give it the flanges of half a cycle).
+//! Every participant built on the SDK pins itself when it opens its link
 //! (the launcher passes its environment on); `bench coupling --pin` sets it for every
 //! transport it measures (docs/coupling.md has the figures). Any other value is an error
 //! naming the variable.

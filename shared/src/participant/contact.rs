@@ -115,8 +115,10 @@ pub(crate) fn run_contact_steps<M: ContactModel + ?Sized>(ctx: Context, model: &
                 }
                 if sent {
                     // The launcher sleeps between its rounds of watching: ring it so that
-                    // it writes the slices before the next ones come.
-                    c.link.ring_launcher()?;
+                    // it writes the slices before the next ones come. Best effort, like the
+                    // slices themselves: a missed ring delays them by one round, and never
+                    // ends the run.
+                    let _ = c.link.ring_launcher();
                 }
             }
         }
