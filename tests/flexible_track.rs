@@ -67,3 +67,52 @@ fn rf_centred_running_settles_at_the_static_wheel_load() {
         assert!(zmax < 0.05 * 0.57e-3, "rail{i}.z reaches {zmax} m");
     }
 }
+
+/// FF (flexible wheelsets on the flexible track) with the BEM at 1e-4 s: the rim section and
+/// the rail head are both light, and with each side integrating against the whole contact
+/// damping their lateral velocities alternated every step — a 5 kHz chatter of the lateral
+/// creep force of ±2.06 kN (full settings; `railcosim_shared::coupling`, "The damping of the
+/// relative motion"). The step-to-step part of every wheel's lateral force, the rms of its
+/// second difference over 4 (an alternation ±a gives a), must stay below 0.1 % of the wheel's
+/// normal force (measured with the shared damping: 0.1 N at full settings). Coarse: 64 sleepers
+/// and a 20 mm section mesh, but the rail modes to the full 3 kHz (with modes to 1 or 2 kHz the
+/// rail head is too heavy to chatter: 2.12 kN with 3 kHz, 54 N with 2 kHz, both σ = 1).
+#[test]
+fn ff_lateral_creep_forces_do_not_alternate_step_to_step() {
+    let dir = scratch("ff-centred");
+    let (out, _) = run(
+        &dir,
+        &[
+            "centred-200",
+            "--set",
+            "vehicle.wheelsets=flexible",
+            "--set",
+            "track.model=flexible",
+            "--set",
+            "run.step=1e-4",
+            "--set",
+            "track.sleepers=64",
+            "--set",
+            "track.mesh_size=0.02",
+            "--set",
+            "run.duration=0.03",
+            "--set",
+            "run.output_interval=1e-4",
+        ],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let t = timeseries(&dir);
+    for i in 0..8 {
+        let fy = t.series(&format!("c{i}.fy")).unwrap();
+        let fn_ = t.series(&format!("c{i}.fn")).unwrap();
+        assert!(fy.len() >= 250, "{} samples", fy.len());
+        let tail = &fy[fy.len() / 2..];
+        let d2: Vec<f64> = tail.windows(3).map(|w| w[2] - 2.0 * w[1] + w[0]).collect();
+        let alternation = (d2.iter().map(|d| d * d).sum::<f64>() / d2.len() as f64).sqrt() / 4.0;
+        let size = fn_[fn_.len() - 1].abs();
+        assert!(
+            alternation < 1e-3 * size,
+            "c{i}.fy alternates by {alternation:.1} N step to step (Fn {size:.0} N)"
+        );
+    }
+}
