@@ -25,6 +25,7 @@ pub mod bench {
     pub mod contact;
     pub mod coupling;
     pub mod geometry;
+    pub mod machine;
     pub mod track;
 }
 pub mod conicity;

@@ -272,6 +272,9 @@ pub struct BemContact {
     approach: Option<f64>,
     /// How many solves needed the pseudo-time-march fallback of the tangential problem.
     pub fallbacks: usize,
+    /// Fallback marches kept at a residual between the tangential tolerance and
+    /// [`LOOSE_FACTOR`] times it (their budget ran out).
+    pub loose: usize,
     /// Grid of the warm-start data.
     warm_grid: Option<Grid>,
     /// Pressure and traction of the solve before the last, on `warm_grid` (empty when there is
@@ -290,6 +293,12 @@ pub struct BemContact {
 /// the next start is extrapolated (beyond it the patch jumped: the last solution alone is the
 /// better start).
 const EXTRAPOLATE_MAX_CHANGE: f64 = 0.25;
+
+/// A tangential fallback march that runs out of its budget is kept if its residual is below
+/// this many tangential tolerances (1e-3 of μ pmax at the default 1e-5): a hard flange impact
+/// (FF at 400 km/h, Fn 380 kN, pmax 4.5 GPa) ran 10 000 sweeps to 1.9e-4 and, refused, ended
+/// the run. Counted in [`BemContact::loose`].
+pub const LOOSE_FACTOR: f64 = 100.0;
 
 /// The start 2 a − b (the linear extrapolation of the sequence b, a) written into `a`.
 fn extrapolate_into(a: &mut [f64], b: &[f64]) {
@@ -330,6 +339,7 @@ impl BemContact {
             ty: Vec::new(),
             approach: None,
             fallbacks: 0,
+            loose: 0,
             warm_grid: None,
             hist_p: Vec::new(),
             hist_tx: Vec::new(),
@@ -651,7 +661,14 @@ impl BemContact {
                     max_iter,
                     ..settings.tangential_control
                 };
-                let mut t = TangMarch.solve(&cache.kernel, &ns.pressure, &roll, ctl, None)?;
+                // From the last step's traction where there is one (a flange impact starts
+                // from the step before it, not from nothing). A march that runs out of its
+                // budget within LOOSE_FACTOR tolerances is kept and counted in `loose`.
+                let accept = LOOSE_FACTOR * settings.tangential_control.tol;
+                let mut t = TangMarch.solve_accepting(&cache.kernel, &ns.pressure, &roll, ctl, warm, accept)?;
+                if t.residual >= settings.tangential_control.tol {
+                    self.loose += 1;
+                }
                 t.iterations += iterations;
                 self.fallbacks += 1;
                 t

@@ -91,10 +91,11 @@
 //!   exact slip of the current traction, the largest change |τ_law − τ| / (μ pmax) the
 //!   element friction law would make (zero exactly at the solution), not the size of the
 //!   last relaxed update; a previous traction serves as a warm start.
-//! - [`TangMarch`] (last resort if [`TangFft`] does not converge; not seen since the mixing):
-//!   marching the instationary problem in pseudo-time steps Δt = da/V with u* = u^n(x + da)
-//!   held per step, each step an SPD problem A/da solved by Gauss–Seidel; robust but
-//!   thousands of sweeps.
+//! - [`TangMarch`] (last resort if [`TangFft`] does not converge; seen at hard flange impacts,
+//!   FF at 400 km/h): marching the instationary problem in pseudo-time steps Δt = da/V with
+//!   u* = u^n(x + da) held per step, each step an SPD problem A/da solved by Gauss–Seidel;
+//!   robust but thousands of sweeps. [`TangMarch::solve_accepting`] keeps a march whose
+//!   budget runs out within a given residual (the BEM: 100 tolerances, counted).
 
 use crate::error::ContactError;
 use crate::fftconv::VectorConv;
@@ -1048,6 +1049,22 @@ impl TangMarch {
         ctl: crate::normal::SolverControl,
         warm: Option<(&[f64], &[f64])>,
     ) -> Result<TangentialSolution, ContactError> {
+        self.solve_accepting(k, pressure, roll, ctl, warm, ctl.tol)
+    }
+
+    /// As [`TangMarch::solve`], but when the budget `ctl.max_iter` of sweeps runs out with the
+    /// residual (the largest traction change of the last pseudo-time step over μ pmax) still at
+    /// or above `ctl.tol`, the march's state is returned if the residual is below `accept`
+    /// (its `residual` field tells the caller); `NotConverged` otherwise.
+    pub fn solve_accepting(
+        &self,
+        k: &Kernel,
+        pressure: &[f64],
+        roll: &Rolling,
+        ctl: crate::normal::SolverControl,
+        warm: Option<(&[f64], &[f64])>,
+        accept: f64,
+    ) -> Result<TangentialSolution, ContactError> {
         validate(roll)?;
         let (nx, ny) = (k.grid.nx, k.grid.ny);
         let n = nx * ny;
@@ -1123,7 +1140,7 @@ impl TangMarch {
                 break;
             }
         }
-        if residual >= ctl.tol {
+        if !(residual < ctl.tol.max(accept)) {
             return Err(ContactError::NotConverged {
                 solver: "tangential pseudo-time march",
                 iterations: sweeps,

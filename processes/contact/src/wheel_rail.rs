@@ -408,6 +408,12 @@ impl WheelRailContact {
         self.table_served
     }
 
+    /// BEM tangential solves kept at a residual above the tolerance (within
+    /// [`crate::bem::LOOSE_FACTOR`] of it) so far, all patches.
+    pub fn loose_solves(&self) -> usize {
+        self.bem.iter().map(|b| b.loose).sum()
+    }
+
     /// The profiles the FASTSIM ellipse is measured on: the tabulated ones in table mode.
     fn ellipse_profiles(&self) -> (&crate::profile::Profile, &crate::profile::Profile) {
         match &self.table {
@@ -466,7 +472,18 @@ impl WheelRailContact {
         // components replace the kinematic ones.
         let ov = self.settings.creep_override;
         let creep = ov.apply(ctx.creepage(&f, f.origin));
+        let loose = self.bem[slot].loose;
         let sol = self.bem[slot].solve(&field, NormalSpec::Approach(0.0), creep, speed, self.settings.mu)?;
+        if self.bem[slot].loose > loose {
+            // The process's log (stderr): the first ten, then every hundredth.
+            let k = self.loose_solves() as u64;
+            if k <= 10 || k.is_multiple_of(100) {
+                eprintln!(
+                    "warning: BEM patch {slot}: tangential solve kept within {} tolerances after its budget (fallback march), {k} so far",
+                    crate::bem::LOOSE_FACTOR
+                );
+            }
+        }
         if !(sol.fn_ > 0.0) {
             return Ok(None);
         }

@@ -976,3 +976,55 @@ fn fast_tangential_long_patch_small_creepage_without_fallback() {
     let lin = -G * h.a * h.b * c.c11 * cr.xi;
     assert!(((s.fx - lin) / lin).abs() < 0.06, "{} vs {lin}", s.fx);
 }
+
+/// The fallback march's budget: run out within the accepted residual, its state is kept and
+/// says so (`residual` above the tolerance); above it, or asked for the tolerance itself,
+/// `NotConverged`. A kept state's force error is of the order of its residual (the largest
+/// traction change of the last pseudo-time step over μ pmax). Measured on this patch, cold
+/// start: 800 sweeps 2.2e-2 / force error 2.5e-2, 1600 sweeps 7.9e-5 / 7.2e-5, 3200 sweeps
+/// 9.6e-8 / below 1e-15.
+#[test]
+fn a_march_out_of_budget_is_kept_only_within_the_accepted_residual() {
+    let grid = centred_grid(6.0e-3, 6.0e-3, 0.5e-3).unwrap();
+    let mut gap = quadric_gap(1.0, 1.0, grid);
+    let delta = 4.5e-3f64.powi(2);
+    gap.gap.iter_mut().for_each(|g| *g -= delta);
+    let k = Kernel::new(&grid, Element::Constant, G, NU);
+    let mut p = Vec::new();
+    let ctl = |tol: f64, max_iter: usize| SolverControl { tol, max_iter };
+    NormalFft::new(&k)
+        .solve(
+            grid.element_area(),
+            &gap.gap,
+            NormalSpec::Approach(0.0),
+            ctl(1e-9, 2000),
+            &mut p,
+        )
+        .unwrap();
+    let roll = Rolling {
+        creep: Creepage {
+            xi: 1e-3,
+            eta: -5e-4,
+            phi: 0.3,
+        },
+        speed: 30.0,
+        mu: 0.3,
+        slip_offset: None,
+    };
+    let exact = TangMarch.solve(&k, &p, &roll, ctl(1e-9, 100_000), None).unwrap();
+    let ft = exact.fx.hypot(exact.fy);
+    // A budget too small for 1e-7: refused at the tolerance, kept at an acceptance of 1e-3.
+    let short = ctl(1e-7, 1600);
+    let refused = TangMarch.solve(&k, &p, &roll, short, None);
+    assert!(matches!(refused, Err(ContactError::NotConverged { .. })), "{refused:?}");
+    let kept = TangMarch.solve_accepting(&k, &p, &roll, short, None, 1e-3).unwrap();
+    let r = kept.residual;
+    assert!((1e-7..1e-3).contains(&r), "residual {r}");
+    let err = (kept.fx - exact.fx).hypot(kept.fy - exact.fy) / ft;
+    println!("kept after 1600 sweeps: residual {r:.2e}, force error {err:.2e} of |Ft|");
+    assert!(err < 10.0 * r, "kept force off by {err} at residual {r}");
+    assert!(matches!(
+        TangMarch.solve_accepting(&k, &p, &roll, short, None, 0.5 * r),
+        Err(ContactError::NotConverged { .. })
+    ));
+}

@@ -215,6 +215,8 @@ pub struct CouplingReport {
     /// `--ops`: the single iceoryx2 operations, ns per call.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub iceoryx2_ops: Vec<crate::socket_bench::OpCost>,
+    /// The machine measured on (CPU, CPUs, the idle state of a virtual machine's CPUs).
+    pub machine: super::machine::Machine,
 }
 
 fn peer_report(
@@ -250,6 +252,7 @@ pub fn coupling(args: &CouplingArgs) -> anyhow::Result<()> {
         ratio_to_floor: BTreeMap::new(),
         payload_sweep: Vec::new(),
         iceoryx2_ops: Vec::new(),
+        machine: super::machine::Machine::read(),
     };
     if args.ops {
         eprintln!(
@@ -325,10 +328,11 @@ pub fn coupling(args: &CouplingArgs) -> anyhow::Result<()> {
     }
     print_summary(&report);
     eprintln!(
-        "({} steps each, {} contacts, {:.1} s in all)",
+        "({} steps each, {} contacts, {:.1} s in all; {})",
         args.steps,
         args.contacts,
-        t0.elapsed().as_secs_f64()
+        t0.elapsed().as_secs_f64(),
+        report.machine.line()
     );
     if let Some(dir) = &args.plot {
         let curves: BTreeMap<String, Vec<(f64, f64)>> = report

@@ -111,6 +111,7 @@ pub fn bench_track(a: &BenchTrackArgs) -> anyhow::Result<()> {
         "p90_us": q(0.9),
         "p99_us": q(0.99),
         "mean_head_displacement_m": sink / (layout.wheels as f64 * a.steps as f64),
+        "machine": super::machine::Machine::read(),
     });
     if a.json {
         println!("{}", serde_json::to_string_pretty(&out)?);
@@ -137,5 +138,6 @@ pub fn bench_track(a: &BenchTrackArgs) -> anyhow::Result<()> {
             String::new()
         }
     );
+    println!("  machine: {}", super::machine::Machine::read().line());
     Ok(())
 }
