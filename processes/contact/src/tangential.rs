@@ -95,7 +95,7 @@
 //!   FF at 400 km/h): marching the instationary problem in pseudo-time steps Δt = da/V with
 //!   u* = u^n(x + da) held per step, each step an SPD problem A/da solved by Gauss–Seidel;
 //!   robust but thousands of sweeps. [`TangMarch::solve_accepting`] keeps a march whose
-//!   budget runs out within a given residual (the BEM: 100 tolerances, counted).
+//!   budget runs out within a given residual (the BEM: 1000 tolerances, counted).
 
 use crate::error::ContactError;
 use crate::fftconv::VectorConv;
