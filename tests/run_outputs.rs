@@ -154,16 +154,18 @@ fn replace_without_a_command_is_refused_naming_it() {
 
 #[test]
 fn sweep_over_two_speeds_classifies_and_brackets_the_critical_speed() {
-    // A coarse bracket around the README's nonlinear critical speed, (175, 200] km/h on the
-    // rigid equivalent of the flexible track, with a short sweep (1.5 s per speed; measured:
-    // 150 km/h decays to 0.36 mm, 250 km/h hunts flange to flange at 6.5 mm).
+    // A coarse bracket around the README's nonlinear critical speed, (250, 275] km/h at the
+    // scenario's 5e-4 s on the rigid equivalent of the flexible track, with a short sweep
+    // (1.5 s per speed; measured: 150 km/h decays, 300 km/h hunts flange to flange). Before
+    // the contact damping was shared (railcosim_shared::coupling) 250 km/h hunted at 5e-4 s,
+    // an artefact of the step: it decays at 1e-4 s.
     let dir = scratch("sweep");
     let out = railcosim()
         .args([
             "sweep",
             "hunting",
             "--speeds-kmh",
-            "150:250:100",
+            "150:300:150",
             "--set",
             "run.duration=1.5",
             "--json",
@@ -184,7 +186,7 @@ fn sweep_over_two_speeds_classifies_and_brackets_the_critical_speed() {
         "{}",
         speeds[1]
     );
-    assert_eq!(v["critical_speed_kmh"].as_f64(), Some(250.0), "{v}");
+    assert_eq!(v["critical_speed_kmh"].as_f64(), Some(300.0), "{v}");
     assert_eq!(v["decaying_below_kmh"].as_f64(), Some(150.0), "{v}");
     let plot = v["plot"].as_str().expect("plot");
     assert!(

@@ -234,8 +234,18 @@ fn far_above_critical_speed_a_flange_limit_cycle_converges_in_h() {
         amp2 * 1e3,
         100.0 * (amp - amp2).abs() / amp2
     );
-    // Measured 0.15 %.
-    assert!((amp - amp2).abs() < 0.005 * amp2, "h: {amp} m, h/2: {amp2} m");
+    // Converging in h: against h/4, within 1 % at h and closer at h/2. Measured (the contact
+    // damping shared by vehicle and track with σ = 2, railcosim_shared::coupling): 10.566,
+    // 10.625, 10.635 mm at h, h/2, h/4 (0.65 % and 0.10 % off h/4); with σ = 1: 10.590,
+    // 10.621, 10.640 mm (0.47 %, 0.17 %).
+    let c = run(H / 4.0);
+    let amp4 = tail_amplitude(&c.series("ws1.y"), 1.0 / 3.0);
+    eprintln!("h/4: {:.4} mm", amp4 * 1e3);
+    assert!((amp - amp4).abs() < 0.01 * amp4, "h: {amp} m, h/4: {amp4} m");
+    assert!(
+        (amp2 - amp4).abs() < (amp - amp4).abs(),
+        "h: {amp} m, h/2: {amp2} m, h/4: {amp4} m"
+    );
 }
 
 /// A contact that never touches: the wheels fall and lift off.
