@@ -77,6 +77,77 @@ fn a_coarse_rr_study_writes_report_and_results() {
     assert_eq!(g["rim_roll_mrad"], g["ws_roll_mrad"]);
     assert!(html.contains("Figure 8"));
     assert_eq!(r["paper"]["rim_rail_angle_mrad"]["RR"], 25.0);
+    assert_eq!(r["runs_reused"], 0);
+
+    // --resume in the same folder: every run is finished and of the same scenario, so all are
+    // read back, none run again, and the results are the same.
+    let again = |duration: &str| {
+        railcosim()
+            .args([
+                "study",
+                "kaiser2012",
+                "--quick",
+                "--configs",
+                "RR",
+                "--duration",
+                duration,
+                "--centred-duration",
+                "0.02",
+                "--speeds-kmh",
+                "330:400:70",
+                "--resolution-kmh",
+                "100",
+                "--bisect-from-kmh",
+                "150",
+                "--resume",
+                "--out",
+            ])
+            .arg(&dir)
+            .output()
+            .expect("railcosim runs")
+    };
+    let out = again("1");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let read = || -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).expect("results.json")).unwrap()
+    };
+    let r2 = read();
+    let runs = 1 + speeds.len() as u64;
+    assert_eq!(r2["runs_reused"].as_u64(), Some(runs), "{}", r2["runs_reused"]);
+    assert_eq!(r2["configurations"]["RR"]["hunting"], rr["hunting"]);
+    let (w1, w2) = (
+        r["runs_wall_time_s"].as_f64().unwrap(),
+        r2["runs_wall_time_s"].as_f64().unwrap(),
+    );
+    assert!(
+        w1 > 0.0 && (w1 - w2).abs() < 1e-3 * w1,
+        "runs' wall time {w1} s, read back {w2} s"
+    );
+    // A finished run of another scenario is not taken for this one: with 1.5 s per hunting
+    // run the hunting runs run again, and only the (unchanged) centred run is read back.
+    let out = again("1.5");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r3 = read();
+    assert_eq!(r3["runs_reused"].as_u64(), Some(1), "{}", r3["runs_reused"]);
+    assert_eq!(r3["settings"]["hunting_duration_s"].as_f64(), Some(1.5));
+
+    // A study already running in the folder (its lock held) refuses a second one.
+    use std::os::fd::AsRawFd;
+    let lock = std::fs::File::open(dir.join("study.lock")).expect("study.lock");
+    // SAFETY: flock on a file this test owns.
+    assert_eq!(
+        unsafe { libc::flock(lock.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) },
+        0
+    );
+    let out = again("1.5");
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && e.contains("another study is running"), "{e}");
+    // --resume needs its folder.
+    let out = railcosim()
+        .args(["study", "kaiser2012", "--resume"])
+        .output()
+        .expect("railcosim runs");
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("--out"));
 }
 
 #[test]

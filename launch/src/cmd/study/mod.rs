@@ -32,7 +32,7 @@ use serde::Serialize;
 use self::centred::CentredResult;
 use self::config::Config;
 use self::hunting::{Bracket, HuntPoint};
-use crate::cmd::run::{Summary, execute, needed_bytes, prepare, prepare_out_dir};
+use crate::cmd::run::{execute, needed_bytes, prepare, prepare_out_dir};
 
 #[derive(Debug, Subcommand)]
 pub enum StudyCmd {
@@ -49,6 +49,12 @@ pub struct Kaiser2012Args {
     /// Empty a non-empty --out folder first.
     #[arg(long)]
     pub force: bool,
+    /// Continue the study in --out: every run whose folder holds a finished summary.json
+    /// (status ok) of the very scenario this study would run is read back, not run again;
+    /// the others run (their folders emptied). For a long study interrupted or split over
+    /// several sittings; results.json adds up every run's own wall time.
+    #[arg(long, conflicts_with = "force")]
+    pub resume: bool,
     /// Cheap settings: FASTSIM hunting, short runs, a coarse sweep and bisection.
     #[arg(long)]
     pub quick: bool,
@@ -101,6 +107,35 @@ pub struct Study {
     pub resolution_kmh: f64,
     pub bisect_from_kmh: f64,
     bar: ProgressBar,
+    /// `--resume`: finished runs are read back (module docs of [`Study::execute`]).
+    resume: bool,
+    /// Runs read back instead of run, and every run's own wall time, µs (read back or run).
+    reused: std::sync::atomic::AtomicU64,
+    runs_wall_us: std::sync::atomic::AtomicU64,
+}
+
+/// What the study takes from a run: from the run just made, or read back from the
+/// `summary.json` of a finished one (`--resume`).
+#[derive(Debug, Clone, serde::Deserialize)]
+pub struct RunOutcome {
+    pub status: String,
+    pub error: Option<String>,
+    /// The run's own wall time (its `summary.json`), s.
+    pub wall_time_s: f64,
+    #[serde(default)]
+    pub results: BTreeMap<String, serde_json::Value>,
+}
+
+/// The outcome of the finished run in `dir` if it is this very scenario (`scenario.toml` the
+/// same text) and ended well; None otherwise (it is then run again).
+fn finished_run(dir: &Path, checked: &crate::scenarios::Checked) -> Option<RunOutcome> {
+    let toml = std::fs::read_to_string(dir.join("scenario.toml")).ok()?;
+    if toml != checked.doc.to_toml() {
+        return None;
+    }
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    let outcome: RunOutcome = serde_json::from_str(&text).ok()?;
+    (outcome.status == "ok" && outcome.error.is_none()).then_some(outcome)
 }
 
 impl Study {
@@ -143,18 +178,36 @@ impl Study {
             resolution_kmh,
             bisect_from_kmh,
             bar: ProgressBar::hidden(),
+            resume: a.resume,
+            reused: Default::default(),
+            runs_wall_us: Default::default(),
         })
     }
 
     /// Runs the built-in `scenario` with `sets` in `dir` (emptied first), counting it on the
     /// study's progress bar.
-    pub fn execute(&self, scenario: &str, sets: &[String], dir: &Path) -> anyhow::Result<Summary> {
+    pub fn execute(&self, scenario: &str, sets: &[String], dir: &Path) -> anyhow::Result<RunOutcome> {
+        use std::sync::atomic::Ordering::Relaxed;
         let checked = prepare(Some(scenario), sets)?;
+        if self.resume
+            && let Some(done) = finished_run(dir, &checked)
+        {
+            self.reused.fetch_add(1, Relaxed);
+            self.runs_wall_us.fetch_add((done.wall_time_s * 1e6) as u64, Relaxed);
+            self.bar.inc(1);
+            return Ok(done);
+        }
         prepare_out_dir(dir, true, needed_bytes(&checked))?;
         self.bar.set_message(format!("{}", dir.display()));
         let summary = execute(&checked, dir, &BTreeMap::new(), true, Vec::new())?;
         self.bar.inc(1);
-        Ok(summary)
+        self.runs_wall_us.fetch_add((summary.wall_time_s * 1e6) as u64, Relaxed);
+        Ok(RunOutcome {
+            status: summary.status,
+            error: summary.error,
+            wall_time_s: summary.wall_time_s,
+            results: summary.results,
+        })
     }
 }
 
@@ -183,6 +236,11 @@ pub struct StudyResults {
     pub command: String,
     pub settings: serde_json::Value,
     pub wall_time_s: f64,
+    /// Every run's own wall time added up, s: with `--resume` also those of earlier sittings
+    /// (launch and analysis outside the runs not counted).
+    pub runs_wall_time_s: f64,
+    /// Runs read back from an earlier sitting (`--resume`).
+    pub runs_reused: u64,
     pub configurations: BTreeMap<&'static str, ConfigResult>,
     /// Contact position and pressure of the leading left wheel against y_ws (Figure 14).
     pub contact_vs_shift: Vec<shifts::Shift>,
@@ -209,16 +267,23 @@ fn kaiser2012(a: &Kaiser2012Args) -> anyhow::Result<()> {
         }
     }
     let root = match &a.out {
+        Some(dir) if a.resume => {
+            std::fs::create_dir_all(dir).with_context(|| format!("--out {}: cannot create it", dir.display()))?;
+            dir.clone()
+        }
         Some(dir) => {
             prepare_out_dir(dir, a.force, 0)?;
             dir.clone()
         }
+        None if a.resume => bail!("--resume continues the study in --out DIR: give the folder"),
         None => {
             let dir = PathBuf::from("runs").join(format!("study-kaiser2012-{}", crate::cmd::run::stamp()));
             prepare_out_dir(&dir, false, 0)?;
             dir
         }
     };
+    // One study per folder at a time (a resumed one must not meet its first sitting).
+    let _lock = lock_folder(&root)?;
     crate::procset::install_signal_handlers();
     let span = study.speeds_kmh[0] - study.bisect_from_kmh;
     let per_config = 1 + study.speeds_kmh.len() as u64 + 1 + hunting::bisection_runs(span.abs(), study.resolution_kmh);
@@ -255,6 +320,8 @@ fn kaiser2012(a: &Kaiser2012Args) -> anyhow::Result<()> {
             "jobs": a.jobs,
         }),
         wall_time_s: t0.elapsed().as_secs_f64(),
+        runs_wall_time_s: study.runs_wall_us.load(std::sync::atomic::Ordering::Relaxed) as f64 * 1e-6,
+        runs_reused: study.reused.load(std::sync::atomic::Ordering::Relaxed),
         configurations: out,
         contact_vs_shift,
         paper: paper::paper(),
@@ -370,8 +437,40 @@ pub fn bracket_text(b: &Bracket) -> String {
     }
 }
 
+/// Holds an exclusive lock on `root/study.lock` while the study runs: a second study (or a
+/// `--resume`) in the same folder is refused instead of emptying the first one's runs.
+fn lock_folder(root: &Path) -> anyhow::Result<std::fs::File> {
+    use std::os::fd::AsRawFd;
+    let path = root.join("study.lock");
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .with_context(|| format!("--out: cannot open {}", path.display()))?;
+    // SAFETY: flock on a file descriptor this function owns; LOCK_NB never blocks.
+    if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } != 0 {
+        bail!(
+            "--out {}: another study is running in this folder (it holds {}); wait for it or give another folder",
+            root.display(),
+            path.display()
+        );
+    }
+    Ok(file)
+}
+
 fn print_summary(r: &StudyResults, root: &Path, html: &Path) {
-    eprintln!("study kaiser2012: {} ({:.0} s wall)", root.display(), r.wall_time_s);
+    if r.runs_reused > 0 {
+        eprintln!(
+            "study kaiser2012: {} ({:.0} s wall; {} runs read back; all runs {:.0} s)",
+            root.display(),
+            r.wall_time_s,
+            r.runs_reused,
+            r.runs_wall_time_s
+        );
+    } else {
+        eprintln!("study kaiser2012: {} ({:.0} s wall)", root.display(), r.wall_time_s);
+    }
     eprintln!(
         "  {:<4} {:>15} {:>12} {:>18} {:>16} {:>22}",
         "cfg", "rim-rail mrad", "pmax MPa", "P_F/A maxima W/mm²", "lowest hunt km/h", "critical speed"
