@@ -24,9 +24,11 @@
 //! assumes an equal one, σ = [`PARTNER_DAMPING_FACTOR`] = 2: then each term lies in [0, 1/2)
 //! and f in (0, 1] for every pair of masses — the relative velocity decays and never changes
 //! sign. For a heavy body (r ≪ 1) σ enters only at O(r²): the RR limit cycle at 1e-4 s
-//! moves by 0.07 % in amplitude and its peak flange force by 0.2 % (docs/coupling.md); the
-//! stiffness K is not scaled (the normal direction has its partner's motion from the change
-//! of the normal force, [`normal_solve`]).
+//! moves by 0.08 % in amplitude and its peak flange force by 0.24 % (docs/coupling.md), the
+//! stand-in coach's at 432 km/h lies 0.65 % off its h/4 value at h = 1e-4 s (σ = 1: 0.47 %),
+//! and at the `hunting` scenario's 5e-4 s the step's artefact of a critical speed near
+//! 200 km/h is gone. The stiffness K is not scaled (the normal direction has its partner's
+//! motion from the change of the normal force, [`normal_solve`]).
 
 /// Relative displacement x in the span of the patch normals with K_tt x = ΔF in that span:
 /// a = (Nᵀ K N)⁻¹ Nᵀ ΔF, x = N a (the pseudo-inverse of K_tt = −Σ k_j n_j n_jᵀ, at the cost of a

@@ -295,11 +295,11 @@ pub struct BemContact {
 const EXTRAPOLATE_MAX_CHANGE: f64 = 0.25;
 
 /// A tangential fallback march that runs out of its budget is kept if its residual is below
-/// this many tangential tolerances (1e-2 of μ pmax at the default 1e-5; a kept state's force
-/// error is of the order of its residual, test `a_march_out_of_budget_is_kept_only_within_the_
-/// accepted_residual`). The hard flange impacts of FF at 400 km/h (Fn to 430 kN, pmax 5.4 GPa)
-/// ran 10 000 sweeps to 1.9e-4 and 1.6e-3 and, refused, ended the run. Counted in
-/// [`BemContact::loose`] and logged by the wheel–rail model.
+/// this many tangential tolerances (1e-2 of μ pmax at the default 1e-5). A kept state's force
+/// error is of the order of its residual (test
+/// `a_march_out_of_budget_is_kept_only_within_the_accepted_residual`). The hard flange impacts
+/// of FF at 400 km/h (Fn to 430 kN, pmax 5.4 GPa) ran 10 000 sweeps to 1.9e-4 and 1.6e-3 and,
+/// refused, ended the run. Counted in [`BemContact::loose`] and logged by the wheel–rail model.
 pub const LOOSE_FACTOR: f64 = 1000.0;
 
 /// The start 2 a − b (the linear extrapolation of the sequence b, a) written into `a`.
