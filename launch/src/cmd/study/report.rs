@@ -444,7 +444,13 @@ fn comparison(h: &mut String, r: &StudyResults) {
          load cambers the flexible wheel's rim (about 0.8 mrad, the rim–rail angles above), which \
          moves the centred contact toward the field side (Figure 8) and lowers the small-amplitude \
          equivalent conicity of S1002 on 60E1 1:40 (0.59 to 0.35 at 0.5 mm); a rigid coach on rails \
-         inclined 0.8 mrad more also decays where RR hunts (docs/study.md).</p>",
+         inclined 0.8 mrad more also decays where RR hunts (docs/study.md). (5) FF's flange \
+         impacts are not converged at the study's 1e-4 s step: at 400 km/h (FASTSIM, 3 s) the \
+         leading wheels' peak lateral force is 482–517 kN at 1e-4 s and 91–93 kN at 5e-5 s \
+         (RR 83 kN at both; FR and RF within 5 %), while the limit cycle is the same (13.2 and \
+         13.4 mm). The rim section and the rail head, both light, meet in the explicit coupling \
+         of the stiff flange contact; the FF peak force above is the coupling's, not the \
+         impact's, and FF's peak against RR's is to be read from runs at 5e-5 s.</p>",
     );
 }
 
