@@ -188,7 +188,8 @@ impl Study {
     }
 
     /// Runs the built-in `scenario` with `sets` in `dir` (emptied first), counting it on the
-    /// study's progress bar.
+    /// study's progress bar; with `--resume` a finished run of the same scenario in `dir` is
+    /// read back instead ([`finished_run`]).
     pub fn execute(&self, scenario: &str, sets: &[String], dir: &Path) -> anyhow::Result<RunOutcome> {
         use std::sync::atomic::Ordering::Relaxed;
         let checked = prepare(Some(scenario), sets)?;
