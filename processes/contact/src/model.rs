@@ -138,6 +138,15 @@ fn wheel_rail(
         reference,
         rigid_slip,
         geometry: geometry_mode(s, model)?,
+        bem_tolerances: (
+            s.f64("bem_normal_tol", d.bem_tolerances.0, Range::Closed(1e-12, 1e-2), "-")?,
+            s.f64(
+                "bem_tangential_tol",
+                d.bem_tolerances.1,
+                Range::Closed(1e-12, 1e-2),
+                "-",
+            )?,
+        ),
     };
     let geometry = WheelsetGeometry::new(wheel, rail, track, wheelset).map_err(|e| s.error("model", e.to_string()))?;
     Ok(ContactConfig::WheelRail {
@@ -205,5 +214,42 @@ impl ContactModel for Refused {
         _v: f64,
     ) -> Result<ContactResult, ModelError> {
         Err(Box::new(self.0.clone()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn config(extra: &str) -> Result<ContactConfig, ScenarioError> {
+        let text = format!("[contact]\nmodel = \"bem\"\n{extra}");
+        let doc = ScenarioDoc::parse(&text, "tolerances.toml").expect("parses");
+        ContactConfig::from_doc(&doc)
+    }
+
+    #[test]
+    fn the_bem_tolerances_are_read_and_checked() {
+        let tol = |c: ContactConfig| match c {
+            ContactConfig::WheelRail { settings, .. } => settings.bem_tolerances,
+            _ => panic!("not the wheel-rail model"),
+        };
+        let d = crate::bem::BemSettings::default();
+        assert_eq!(
+            tol(config("").unwrap()),
+            (d.normal_control.tol, d.tangential_control.tol)
+        );
+        assert_eq!(
+            tol(config("bem_normal_tol = 1e-5\nbem_tangential_tol = 1e-4\n").unwrap()),
+            (1e-5, 1e-4)
+        );
+        for bad in [
+            "bem_normal_tol = 0.5",
+            "bem_tangential_tol = 0.0",
+            "bem_normal_tol = -1e-6",
+        ] {
+            let e = config(bad).map(|_| ()).unwrap_err().to_string();
+            let key = bad.split(' ').next().unwrap_or_default();
+            assert!(e.contains(key) && e.contains("tolerances.toml"), "{bad}: {e}");
+        }
     }
 }

@@ -260,6 +260,8 @@ pub struct WheelRailSettings {
     pub rigid_slip: RigidSlip,
     /// On-line geometry or the geometry tables.
     pub geometry: GeometryMode,
+    /// The BEM's convergence tolerances (normal, tangential; [`crate::bem::BemSettings`]).
+    pub bem_tolerances: (f64, f64),
 }
 
 /// Creepages that replace the kinematic ones, each independently (None: from the motion).
@@ -298,6 +300,10 @@ impl Default for WheelRailSettings {
             patch: PatchOptions::default(),
             fastsim_cells: (30, 30),
             record_every: 0,
+            bem_tolerances: {
+                let b = BemSettings::default();
+                (b.normal_control.tol, b.tangential_control.tol)
+            },
             creep_override: CreepOverride::default(),
             reference: Reference::Weighted,
             rigid_slip: RigidSlip::Surface,
@@ -364,10 +370,19 @@ impl WheelRailContact {
                 settings.mu
             )));
         }
+        let d = BemSettings::default();
         let bem_settings = BemSettings {
             shear_modulus: settings.shear_modulus,
             poisson: settings.poisson,
-            ..Default::default()
+            normal_control: crate::normal::SolverControl {
+                tol: settings.bem_tolerances.0,
+                ..d.normal_control
+            },
+            tangential_control: crate::normal::SolverControl {
+                tol: settings.bem_tolerances.1,
+                ..d.tangential_control
+            },
+            ..d
         };
         let bem = (0..SLOTS)
             .map(|_| BemContact::new(bem_settings))
