@@ -6,10 +6,10 @@
 
 use railcosim_tests::{railcosim, scratch};
 
-#[test]
-fn a_coarse_rr_study_writes_report_and_results() {
-    let dir = scratch("study-rr");
-    let out = railcosim()
+/// The coarsest RR study in `dir`, `duration` s per hunting run, with `flag` (`--force` or
+/// `--resume`).
+fn coarse_rr(dir: &std::path::Path, duration: &str, flag: &str) -> std::process::Output {
+    railcosim()
         .args([
             "study",
             "kaiser2012",
@@ -17,7 +17,7 @@ fn a_coarse_rr_study_writes_report_and_results() {
             "--configs",
             "RR",
             "--duration",
-            "1",
+            duration,
             "--centred-duration",
             "0.02",
             "--speeds-kmh",
@@ -26,12 +26,18 @@ fn a_coarse_rr_study_writes_report_and_results() {
             "100",
             "--bisect-from-kmh",
             "150",
-            "--force",
+            flag,
             "--out",
         ])
-        .arg(&dir)
+        .arg(dir)
         .output()
-        .expect("railcosim runs");
+        .expect("railcosim runs")
+}
+
+#[test]
+fn a_coarse_rr_study_writes_report_and_results() {
+    let dir = scratch("study-rr");
+    let out = coarse_rr(&dir, "1", "--force");
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(stderr.contains("critical speed"), "{stderr}");
@@ -81,31 +87,7 @@ fn a_coarse_rr_study_writes_report_and_results() {
 
     // --resume in the same folder: every run is finished and of the same scenario, so all are
     // read back, none run again, and the results are the same.
-    let again = |duration: &str| {
-        railcosim()
-            .args([
-                "study",
-                "kaiser2012",
-                "--quick",
-                "--configs",
-                "RR",
-                "--duration",
-                duration,
-                "--centred-duration",
-                "0.02",
-                "--speeds-kmh",
-                "330:400:70",
-                "--resolution-kmh",
-                "100",
-                "--bisect-from-kmh",
-                "150",
-                "--resume",
-                "--out",
-            ])
-            .arg(&dir)
-            .output()
-            .expect("railcosim runs")
-    };
+    let again = |duration: &str| coarse_rr(&dir, duration, "--resume");
     let out = again("1");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let read = || -> serde_json::Value {
