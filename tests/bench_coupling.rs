@@ -14,6 +14,10 @@ fn coupling_bench_reports_every_transport() {
             "300",
             "--contacts",
             "2",
+            // Block at once, so that every wake-up is one the kernel counts (a participant
+            // that finds its data while polling with yields is woken by nobody).
+            "--spin-us",
+            "0",
             "--floor",
             "--payload-kb",
             "1,64",

@@ -428,7 +428,9 @@ fn an_interrupted_sweep_keeps_its_runs_and_resumes() {
         "--speeds-kmh",
         "200:220:10",
         "--set",
-        "run.duration=3",
+        // Long enough that the 210 km/h run is still going when the interrupt comes (a 3 s
+        // run could end first: the step exchange polls with yields, about 1 s per 3 s).
+        "run.duration=10",
     ];
     let sweep = railcosim()
         .arg("sweep")

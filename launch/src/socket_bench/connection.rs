@@ -114,15 +114,43 @@ pub(super) fn connect(transport: Transport, addr: &str) -> anyhow::Result<Conn> 
     Ok(conn)
 }
 
-/// `poll(2)` over a set of descriptors, reusing its buffers from call to call.
+/// `poll(2)` over a set of descriptors, reusing its buffers from call to call. With a `spin`
+/// budget it first polls without blocking, yielding the CPU between looks, as the SDK's
+/// participants poll their subscribers (`railcosim_shared::participant`, "Waiting"): the
+/// sockets get the same waiting strategy as shared memory, each look a system call.
 #[derive(Default)]
 pub(super) struct Poller {
     pub(super) pfds: Vec<libc::pollfd>,
     pub(super) index: Vec<usize>,
     pub(super) ready: Vec<usize>,
+    pub(super) spin: Duration,
 }
 
 impl Poller {
+    /// A poller that looks for `spin` with yields before it blocks.
+    pub(super) fn with_spin(spin: Duration) -> Self {
+        Poller {
+            spin,
+            ..Default::default()
+        }
+    }
+
+    /// One `poll(2)` of at most `ms` milliseconds: the number of ready descriptors.
+    fn poll_for(&mut self, ms: libc::c_int) -> io::Result<libc::c_int> {
+        loop {
+            // SAFETY: `pfds` is a live array of `pfds.len()` pollfd structs; poll writes only
+            // their `revents` fields.
+            let rc = unsafe { libc::poll(self.pfds.as_mut_ptr(), self.pfds.len() as libc::nfds_t, ms) };
+            if rc >= 0 {
+                return Ok(rc);
+            }
+            let e = io::Error::last_os_error();
+            if e.kind() != io::ErrorKind::Interrupted {
+                return Err(e);
+            }
+        }
+    }
+
     /// Blocks until at least one of the descriptors `fds[i]` with `waiting[i]` is readable (or
     /// closed or in error, which the following read reports); returns the indices of those.
     pub(super) fn wait(&mut self, fds: &[RawFd], waiting: &[bool], timeout: Duration) -> io::Result<&[usize]> {
@@ -139,23 +167,22 @@ impl Poller {
                 self.index.push(i);
             }
         }
-        let ms = timeout.as_millis().min(libc::c_int::MAX as u128) as libc::c_int;
-        loop {
-            // SAFETY: `pfds` is a live array of `pfds.len()` pollfd structs; poll writes only
-            // their `revents` fields.
-            let rc = unsafe { libc::poll(self.pfds.as_mut_ptr(), self.pfds.len() as libc::nfds_t, ms) };
-            if rc > 0 {
+        let t0 = std::time::Instant::now();
+        let mut found = 0;
+        while !self.spin.is_zero() && t0.elapsed() < self.spin {
+            found = self.poll_for(0)?;
+            if found > 0 {
                 break;
             }
-            if rc == 0 {
+            std::thread::yield_now();
+        }
+        if found == 0 {
+            let ms = timeout.as_millis().min(libc::c_int::MAX as u128) as libc::c_int;
+            if self.poll_for(ms)? == 0 {
                 return Err(io::Error::new(
                     io::ErrorKind::TimedOut,
                     format!("nothing arrived within {} s", timeout.as_secs_f64()),
                 ));
-            }
-            let e = io::Error::last_os_error();
-            if e.kind() != io::ErrorKind::Interrupted {
-                return Err(e);
             }
         }
         for (p, &i) in self.pfds.iter().zip(&self.index) {

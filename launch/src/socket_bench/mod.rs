@@ -169,18 +169,20 @@ pub fn run_socket_bench(
     steps: u64,
     contacts: usize,
 ) -> anyhow::Result<SocketBenchReport> {
-    run_peer_bench(exe, transport, steps, contacts, 0, false)
+    run_peer_bench(exe, transport, steps, contacts, 0, 0, false)
 }
 
 /// As [`run_socket_bench`] for any [`Transport`], with every message `payload` bytes long
-/// (0: the protocol's own messages; the floor carries none); `pin`: every peer pins itself
-/// to its role's CPU (`railcosim_shared::participant::affinity`).
+/// (0: the protocol's own messages; the floor carries none); every peer looks for its data
+/// `spin_us` µs with yields before it blocks (`RAILCOSIM_SPIN_US`, as a run's participants);
+/// `pin`: every peer pins itself to its role's CPU (`railcosim_shared::participant::affinity`).
 pub fn run_peer_bench(
     exe: &Path,
     transport: Transport,
     steps: u64,
     contacts: usize,
     payload: usize,
+    spin_us: u64,
     pin: bool,
 ) -> anyhow::Result<SocketBenchReport> {
     run_bench_payload(
@@ -192,6 +194,7 @@ pub fn run_peer_bench(
         &|_role, args| {
             let mut command = Command::new(exe);
             command.arg(PEER_SUBCOMMAND).args(args);
+            command.env(railcosim_shared::role::env::SPIN_US, spin_us.to_string());
             if pin {
                 command.env(railcosim_shared::participant::affinity::PIN_ENV, "1");
             }

@@ -65,7 +65,7 @@ pub(super) fn run_server(args: &PeerArgs) -> anyhow::Result<()> {
     let step_hop = vehicle.then(|| rec.hop(STEP_EXCHANGE));
     let fds: Vec<RawFd> = conns.iter().map(|c| c.as_raw_fd()).collect();
     let mut waiting = vec![false; k];
-    let mut poller = Poller::default();
+    let mut poller = Poller::with_spin(railcosim_shared::participant::spin_budget()?);
     let mut wheels = WheelStates {
         count: k as u32,
         speed: 30.0,
@@ -171,7 +171,7 @@ pub(super) fn run_contact(args: &PeerArgs, i: u8) -> anyhow::Result<()> {
     let mut rec = LatencyRecorder::new(&role.to_string());
     let hops = [rec.hop(VEHICLE_TO_CONTACT), rec.hop(TRACK_TO_CONTACT)];
     let fds = [conns[0].as_raw_fd(), conns[1].as_raw_fd()];
-    let mut poller = Poller::default();
+    let mut poller = Poller::with_spin(railcosim_shared::participant::spin_budget()?);
     let mut wheels = WheelStates::default();
     let mut rails = RailStates::default();
     let mut result = ContactResult {

@@ -160,21 +160,28 @@ impl Ports {
     }
 }
 
-/// Sleeps on `word` until `done()`, the safety net bounding every sleep; counts the waits
-/// the net ended that then found their data (`latency::NET_RESCUES`).
+/// Looks for `done()` for the `spin` budget with yields, then sleeps on `word` until it, the
+/// safety net bounding every sleep (as the SDK's participants wait); counts the waits the net
+/// ended that then found their data (`latency::NET_RESCUES`).
 fn wait(
     board: &Board,
     word: Word,
+    spin: Duration,
     rescues: &mut u64,
     mut done: impl FnMut() -> anyhow::Result<bool>,
 ) -> anyhow::Result<()> {
     let deadline = Instant::now() + IO_TIMEOUT;
+    let t0 = Instant::now();
     let mut net_ended = false;
     loop {
         let seen = board.seen(word);
         if done()? {
             *rescues += u64::from(net_ended);
             return Ok(());
+        }
+        if t0.elapsed() < spin {
+            std::thread::yield_now();
+            continue;
         }
         net_ended = board.wait(word, seen, WAKE_SAFETY_NET) == Waited::TimedOut;
         if net_ended && Instant::now() > deadline {
@@ -220,6 +227,7 @@ pub(super) fn run_body(args: &PeerArgs) -> anyhow::Result<()> {
     let step_hop = (slot == 0).then(|| rec.hop(STEP_EXCHANGE));
     let mut got = vec![false; k];
     let mut rescues = 0;
+    let spin = railcosim_shared::participant::spin_budget()?;
     let usage = Usage::start();
     for n in 0..args.steps {
         let t_sent = monotonic_ns();
@@ -232,7 +240,7 @@ pub(super) fn run_body(args: &PeerArgs) -> anyhow::Result<()> {
         }
         let target = (n + 1) * k as u64;
         got.fill(false);
-        wait(&board, Word::Results, &mut rescues, || {
+        wait(&board, Word::Results, spin, &mut rescues, || {
             if let Some(p) = &ports {
                 for (i, g) in got.iter_mut().enumerate() {
                     if !*g && let Some(ns) = p.take(i, n)? {
@@ -273,10 +281,11 @@ pub(super) fn run_contact(args: &PeerArgs, i: u8) -> anyhow::Result<()> {
     let mut rec = LatencyRecorder::new(&role.to_string());
     let hops = [rec.hop(VEHICLE_TO_CONTACT), rec.hop(TRACK_TO_CONTACT)];
     let mut rescues = 0;
+    let spin = railcosim_shared::participant::spin_budget()?;
     let usage = Usage::start();
     for n in 0..args.steps {
         let mut got = [false; 2];
-        wait(&board, Word::States, &mut rescues, || {
+        wait(&board, Word::States, spin, &mut rescues, || {
             if let Some(p) = &ports {
                 for (j, g) in got.iter_mut().enumerate() {
                     if !*g && let Some(ns) = p.take(j, n)? {

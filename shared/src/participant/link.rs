@@ -70,13 +70,6 @@ impl Context {
                 var: env::CONTACTS,
                 problem: format!("expected 1..={MAX_WHEELS}"),
             })?;
-        let spin_us = match std::env::var(env::SPIN_US) {
-            Ok(s) => s.parse::<u64>().map_err(|e| SdkError::Env {
-                var: env::SPIN_US,
-                problem: format!("expected microseconds: {e}"),
-            })?,
-            Err(_) => DEFAULT_SPIN_US,
-        };
         let transport = match std::env::var(env::TRANSPORT) {
             Ok(s) => s.parse::<Transport>().map_err(|e| SdkError::Env {
                 var: env::TRANSPORT,
@@ -97,7 +90,7 @@ impl Context {
             scenario_path: var(env::SCENARIO)?.into(),
             run_dir: var(env::RUN_DIR)?.into(),
             contacts,
-            spin: Duration::from_micros(spin_us),
+            spin: spin_budget()?,
             transport,
             board,
         })
@@ -378,7 +371,8 @@ impl Link {
         Ok(false)
     }
 
-    /// Polls `ready` for the spin budget, then blocks on the wake-up event until it succeeds.
+    /// Polls `ready` for the spin budget, yielding the CPU between looks, then blocks on the
+    /// wake-up event until it succeeds (participant module docs, "Waiting").
     pub(crate) fn wait_until(
         &mut self,
         mut ready: impl FnMut(&mut Self) -> Result<bool, SdkError>,
@@ -399,7 +393,9 @@ impl Link {
                 return Ok(());
             }
             if t0.elapsed() < self.ctx.spin {
-                std::hint::spin_loop();
+                // Yield, not spin: a runnable producer on this CPU gets it at once, and the
+                // process that waits is woken by nobody (no futex wake, no IPI to a halted CPU).
+                std::thread::yield_now();
                 continue;
             }
             // Block on the wake-up, but never longer than WAKE_SAFETY_NET: iceoryx2 0.10's

@@ -10,11 +10,15 @@
 //!          vehicle and track integrate t_n -> t_{n+1} and publish step n+1
 //! ```
 //!
-//! Waiting: a receiver first polls its subscribers for a bounded spin budget (default
-//! [`DEFAULT_SPIN_US`]), then blocks on its own iceoryx2 event service ("wake/<role>"), which
-//! every sender it listens to notifies after publishing. On 2 cores with 11 processes, pure
-//! spinning starves the processes that would produce the awaited data; the measured figures
-//! are in the README ("Waiting strategy").
+//! Waiting: a receiver first polls its subscribers for a bounded budget (default
+//! [`DEFAULT_SPIN_US`], `RAILCOSIM_SPIN_US`), calling `sched_yield` between looks, then blocks
+//! on its futex word of the step board or its iceoryx2 event service ("wake/<role>"), which the
+//! sender that completes its set rings. Yielding is what makes the wait cheap on a machine with
+//! fewer cores than processes: a producer that is runnable on the same CPU gets it at once, and
+//! a receiver that finds its data while polling was woken by nobody — no futex wake, no
+//! inter-processor interrupt to a halted virtual CPU, which is what a step's wake-ups cost on
+//! a KVM guest. Polling without yielding starves the producers (11 processes on 2 cores); the
+//! measured figures are in docs/coupling.md ("Yielding instead of sleeping").
 //!
 //! Ending: every role checks for the launcher's Stop once per step (and whenever it blocks).
 //! After the last step, after a failure and after a Stop alike, the role writes its outputs
@@ -46,6 +50,6 @@ pub use body::{run_track, run_vehicle};
 pub use contact::run_contact;
 pub use in_process::{InProcessError, run_in_process, settle_in_process, step_in_process};
 pub use link::{Context, Link, version_requested};
-pub use ports::{DEFAULT_SPIN_US, Ipc, WAKE_SAFETY_NET, create_node, event, limits, pubsub};
+pub use ports::{DEFAULT_SPIN_US, Ipc, WAKE_SAFETY_NET, create_node, event, limits, pubsub, spin_budget};
 pub use traits::{ContactModel, ModelError, TrackModel, VehicleModel};
 pub use wake::Transport;

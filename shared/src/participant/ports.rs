@@ -14,8 +14,26 @@ use crate::role::Role;
 /// iceoryx2 service variant used by every process (inter-process, `/dev/shm`).
 pub type Ipc = ipc::Service;
 
-/// Default spin budget before blocking, µs.
-pub const DEFAULT_SPIN_US: u64 = 0;
+/// Default budget of polling with yields before blocking, µs (`RAILCOSIM_SPIN_US` sets
+/// another; measured in docs/coupling.md, "Yielding instead of sleeping").
+pub const DEFAULT_SPIN_US: u64 = 500;
+
+/// The polling budget of this process: `RAILCOSIM_SPIN_US` (µs) or [`DEFAULT_SPIN_US`].
+pub fn spin_budget() -> Result<Duration, SdkError> {
+    match std::env::var(crate::role::env::SPIN_US) {
+        Ok(s) => s
+            .trim()
+            .parse::<u64>()
+            .ok()
+            .filter(|&us| us <= 10_000_000)
+            .map(Duration::from_micros)
+            .ok_or(SdkError::Env {
+                var: crate::role::env::SPIN_US,
+                problem: format!("`{s}`: expected microseconds in 0..=10000000"),
+            }),
+        Err(_) => Ok(Duration::from_micros(DEFAULT_SPIN_US)),
+    }
+}
 
 /// Port limits, identical in every process so that `open_or_create` always matches.
 pub mod limits {

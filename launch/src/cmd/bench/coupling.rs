@@ -28,7 +28,8 @@ pub struct CouplingArgs {
     /// Number of contact processes (1..=8).
     #[arg(long, default_value_t = 8)]
     pub contacts: usize,
-    /// Spin budget of the iceoryx2 participants before they block on an event, µs.
+    /// How long every participant (every transport, the floor) looks for its data with yields
+    /// before it blocks, µs (`RAILCOSIM_SPIN_US`; 0: block at once).
     #[arg(long, default_value_t = railcosim_shared::participant::DEFAULT_SPIN_US)]
     pub spin_us: u64,
     /// Skip the socket transports.
@@ -225,9 +226,10 @@ fn peer_report(
     steps: u64,
     contacts: usize,
     payload: usize,
+    spin_us: u64,
     pin: bool,
 ) -> anyhow::Result<TransportReport> {
-    let r = run_peer_bench(exe, t, steps, contacts, payload, pin)?;
+    let r = run_peer_bench(exe, t, steps, contacts, payload, spin_us, pin)?;
     TransportReport::from_hops(r.hops, &r.curves, &r.counts, steps)
 }
 
@@ -284,7 +286,7 @@ pub fn coupling(args: &CouplingArgs) -> anyhow::Result<()> {
             eprintln!("{t}: {} steps, {} contacts ...", args.steps, args.contacts);
             report.transports.insert(
                 t.name().into(),
-                peer_report(&exe, t, args.steps, args.contacts, 0, args.pin)?,
+                peer_report(&exe, t, args.steps, args.contacts, 0, args.spin_us, args.pin)?,
             );
         }
     }
@@ -293,13 +295,13 @@ pub fn coupling(args: &CouplingArgs) -> anyhow::Result<()> {
             eprintln!("{t}: {} steps, {} contacts ...", args.steps, args.contacts);
             report.transports.insert(
                 t.name().into(),
-                peer_report(&exe, t, args.steps, args.contacts, 0, args.pin)?,
+                peer_report(&exe, t, args.steps, args.contacts, 0, args.spin_us, args.pin)?,
             );
         }
     }
     if args.floor {
         eprintln!("floor: {} steps, {} contacts ...", args.steps, args.contacts);
-        let floor = peer_report(&exe, Transport::Floor, args.steps, args.contacts, 0, args.pin)?;
+        let floor = peer_report(&exe, Transport::Floor, args.steps, args.contacts, 0, args.spin_us, args.pin)?;
         let f = floor.p50_ns.max(1) as f64;
         for (name, r) in &report.transports {
             report.ratio_to_floor.insert(name.clone(), r.p50_ns as f64 / f);
@@ -310,7 +312,7 @@ pub fn coupling(args: &CouplingArgs) -> anyhow::Result<()> {
         let bytes = kb * 1024;
         let point = |t: Transport| -> anyhow::Result<SweepPoint> {
             eprintln!("payload {kb} KiB, {t}: {} steps ...", args.sweep_steps);
-            let r = peer_report(&exe, t, args.sweep_steps, args.contacts, bytes, args.pin)?;
+            let r = peer_report(&exe, t, args.sweep_steps, args.contacts, bytes, args.spin_us, args.pin)?;
             Ok(SweepPoint {
                 p50_ns: r.p50_ns,
                 p99_ns: r.p99_ns,
