@@ -2,8 +2,12 @@
 //! set runs with null models (no physics) over iceoryx2 with each `run.transport` asked for,
 //! then the same exchange runs over Unix domain sockets and TCP loopback, and the step exchange,
 //! the per-hop latencies and the wake-ups per step (voluntary context switches of all
-//! processes during the steps, / steps) are reported side by side. `--floor` adds the same wake
-//! pattern on bare futex words without any message, and prints every exchange as a ratio to it;
+//! processes during the steps, / steps) are reported side by side. Every participant of every
+//! transport waits alike: it looks for its data with yields for `--spin-us`, then sleeps
+//! (`railcosim_shared::participant`, "Waiting"). `--floor` adds the same wake pattern on bare
+//! futex words without any message, waiting in the same way, and prints every exchange as a
+//! ratio to it; with a spin budget it also runs the floor sleeping at once (`floor-sleeping`:
+//! what the wake-ups themselves cost);
 //! `--payload-kb` repeats the exchange with messages of those sizes on every hop (iceoryx2
 //! byte slices woken through the step board, UDS, TCP).
 
@@ -39,7 +43,8 @@ pub struct CouplingArgs {
     /// (iceoryx2, iceoryx2-events-once, iceoryx2-events); the first is reported as "iceoryx2".
     #[arg(long, value_delimiter = ',', default_value = "iceoryx2,iceoryx2-events")]
     pub transports: Vec<String>,
-    /// Also measure the floor: the same wake pattern on bare futexes, no message; every step
+    /// Also measure the floor: the same wake pattern on bare futexes, no message, waiting as the
+    /// transports do (and, with a spin budget, once more sleeping at once: "floor-sleeping"); every step
     /// exchange is then also printed as a ratio to it.
     #[arg(long)]
     pub floor: bool,
@@ -307,6 +312,13 @@ pub fn coupling(args: &CouplingArgs) -> anyhow::Result<()> {
             report.ratio_to_floor.insert(name.clone(), r.p50_ns as f64 / f);
         }
         report.transports.insert("floor".into(), floor);
+        if args.spin_us > 0 {
+            // The floor of processes that sleep at once: what the wake-ups themselves cost,
+            // which a participant that finds its data while polling does not pay.
+            eprintln!("floor, sleeping at once: {} steps ...", args.steps);
+            let sleeping = peer_report(&exe, Transport::Floor, args.steps, args.contacts, 0, 0, args.pin)?;
+            report.transports.insert("floor-sleeping".into(), sleeping);
+        }
     }
     for &kb in &args.payload_kb {
         let bytes = kb * 1024;

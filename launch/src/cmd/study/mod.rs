@@ -5,9 +5,9 @@
 //! Every run is an ordinary run folder under the study's folder (`<config>/centred`,
 //! `<config>/hunting-<v>kmh`), so each can be opened, plotted or re-run on its own. All
 //! configurations are checked (scenario keys) before the first run starts. `--jobs N` lets N
-//! configurations go at once (default 2), each one run at a time: a run of ten processes
-//! leaves the 2 cores idle between its wake-ups, and a second run fills them on a quiet
-//! machine (docs/study.md).
+//! configurations go at once (default 1), each one run at a time: a run of ten processes that
+//! poll with yields keeps the 2 cores busy by itself, and a second one no longer shortens the
+//! study (docs/study.md).
 //!
 //! Rooms: [`config`] (the configurations as scenario keys), [`centred`] and [`hunting`] (one
 //! run each and what is read from it; the bisection), [`paper`] (the paper's figures),
@@ -83,11 +83,11 @@ pub struct Kaiser2012Args {
     /// Width to which the critical speed is bracketed, km/h (default 5; --quick 10).
     #[arg(long)]
     pub resolution_kmh: Option<f64>,
-    /// Configurations that run at the same time, each its own sequence of runs (1 to 4). Two
-    /// were faster than one on a quiet 2-core machine (the quick study 183 s against 217 s,
-    /// two BEM runs 18.9 s against 20.1 s) and slower beside other work (docs/study.md): give
-    /// 1 on a busy machine.
-    #[arg(long, default_value_t = 2)]
+    /// Configurations that run at the same time, each its own sequence of runs (1 to 4). Since
+    /// the participants poll with yields instead of sleeping, one run keeps both cores busy
+    /// and a second one no longer helps (quick study 167 s with 1, 173 s with 2; two BEM runs
+    /// 15.3 s one after the other, 15.2 s at once: docs/study.md).
+    #[arg(long, default_value_t = 1)]
     pub jobs: usize,
     /// Print results.json on stdout at the end.
     #[arg(long)]
