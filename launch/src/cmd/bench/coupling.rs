@@ -306,7 +306,15 @@ pub fn coupling(args: &CouplingArgs) -> anyhow::Result<()> {
     }
     if args.floor {
         eprintln!("floor: {} steps, {} contacts ...", args.steps, args.contacts);
-        let floor = peer_report(&exe, Transport::Floor, args.steps, args.contacts, 0, args.spin_us, args.pin)?;
+        let floor = peer_report(
+            &exe,
+            Transport::Floor,
+            args.steps,
+            args.contacts,
+            0,
+            args.spin_us,
+            args.pin,
+        )?;
         let f = floor.p50_ns.max(1) as f64;
         for (name, r) in &report.transports {
             report.ratio_to_floor.insert(name.clone(), r.p50_ns as f64 / f);
