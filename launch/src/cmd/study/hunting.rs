@@ -14,15 +14,41 @@
 
 use std::path::Path;
 
-/// The step of every hunting run of the study, s, in all four configurations alike. The
+/// The step of the hunting runs of RR, FR and RF, s ([`FF_HUNTING_STEP_S`] for FF). The
 /// `hunting` scenario's 5e-4 s converges the 400 km/h limit cycle but not the onset of hunting:
 /// the RR coach at 250 km/h, 3 mm disturbance, FASTSIM, hunts at ±7.1 mm with 5e-4 s and decays
 /// with 2.5e-4 s and 1e-4 s (at 280 km/h it hunts, ±7.5 mm, with 1e-4 s); the explicit coupling
 /// of the light rigid-rails body (89 kg laterally on 27.6 MN/m, behind a 1e9 N/m contact) feeds
 /// the hunting mode at the large step. Flexible wheelsets need 1e-4 s anyway
-/// (`railcosim_vehicle::config::FLEXIBLE_MAX_STEP_S`), so the configurations differ only in
+/// (`railcosim_vehicle::config::FLEXIBLE_MAX_STEP_S`), so these configurations differ only in
 /// their flexibilities, not in their step (docs/study.md).
 pub const HUNTING_STEP_S: f64 = 1.0e-4;
+
+/// The step of FF's hunting runs, s. With flexible wheelsets on the flexible track the rim
+/// section (about 28 kg laterally at the contact) meets the rail head (about 5 kg) in the stiff
+/// flange contact; their coupled contact mode, near 2 kHz, is beyond what the explicit
+/// coupling resolves at 1e-4 s. At 400 km/h (FASTSIM, 3 s) the leading wheels' peak normal
+/// force is 446–459 kN at 1e-4 s, 123–127 kN at 5e-5 s and 123–127 kN at 2.5e-5 s; the limit
+/// cycle 13.155 / 13.388 / 13.386 mm (docs/study.md). RR, FR and RF agree within 5 % at 1e-4 s
+/// and 5e-5 s and keep [`HUNTING_STEP_S`].
+pub const FF_HUNTING_STEP_S: f64 = 5.0e-5;
+
+/// The BEM's tolerances in the study's hunting runs (`contact.bem_normal_tol`,
+/// `contact.bem_tangential_tol`), tenfold the scenario defaults (1e-6, 1e-5): the 10 s FF run at
+/// 400 km/h and 5e-5 s gives the same limit cycle (±13.5 mm at 5.50 Hz), the same peak forces
+/// (122–127 kN Fn, 92.1–96.2 kN |Fy| on the leading wheels) and the same power density maxima
+/// to the printed digits in 574 s instead of 728 s (docs/study.md). Centred running, whose
+/// patches the report shows, keeps the defaults.
+pub const HUNTING_BEM_TOLERANCES: [(&str, f64); 2] =
+    [("contact.bem_normal_tol", 1e-5), ("contact.bem_tangential_tol", 1e-4)];
+
+/// The step of `config`'s hunting runs, s.
+pub fn hunting_step(config: super::config::Config) -> f64 {
+    match config {
+        super::config::Config::FF => FF_HUNTING_STEP_S,
+        _ => HUNTING_STEP_S,
+    }
+}
 
 use railcosim_shared::output::Table;
 use serde::Serialize;
@@ -53,10 +79,13 @@ pub struct HuntPoint {
 pub fn run(study: &Study, config: Config, kmh: f64, dir: &Path, sweep: bool) -> anyhow::Result<HuntPoint> {
     let mut sets = config.sets();
     sets.retain(|s| !s.starts_with("run.step="));
-    sets.push(format!("run.step={HUNTING_STEP_S}"));
+    sets.push(format!("run.step={}", hunting_step(config)));
     sets.push(format!("vehicle.speed={}", kmh / 3.6));
     sets.push(format!("run.duration={}", study.hunting_duration_s));
     sets.push(format!("contact.model={}", study.hunting_contact));
+    if study.hunting_contact == "bem" {
+        sets.extend(HUNTING_BEM_TOLERANCES.iter().map(|(k, v)| format!("{k}={v}")));
+    }
     let summary = study.execute("hunting", &sets, dir)?;
     let results = &summary.results;
     let ok = summary.error.is_none();

@@ -421,6 +421,29 @@ fn comparison(h: &mut String, r: &StudyResults) {
         })
     };
     let (rr, ff) = (peak("RR"), peak("FF"));
+    // The hunting run of each with its largest lateral force: (kN, amplitude mm, km/h).
+    let peak_run = |n: &str| {
+        cfg(n).and_then(|c| {
+            c.hunting
+                .speeds
+                .iter()
+                .filter(|s| s.hunting)
+                .filter_map(|s| Some((s.max_lateral_force_kn?, s.amplitude_mm?, s.kmh)))
+                .reduce(|a, b| if b.0 > a.0 { b } else { a })
+        })
+    };
+    let cushion = match (peak_run("RR"), peak_run("FF")) {
+        (Some((f_rr, a_rr, v_rr)), Some((f_ff, a_ff, v_ff))) if f_ff > f_rr => format!(
+            "<p><b>Peak flange force.</b> FF's largest lateral force in hunting, {f_ff:.1} kN at \
+             {v_ff:.0} km/h, is {:.0} % above RR's, {f_rr:.1} kN at {v_rr:.0} km/h: the \
+             flexibilities do not cushion the impact here. The likely cause: they let the \
+             wheelset swing further (FF's limit cycle {a_ff:.1} mm against RR's {a_rr:.1} mm), \
+             and the larger swing meets the flange harder than the flexible rail head and rim \
+             give way; at equal amplitude the configurations were not compared.</p>",
+            100.0 * (f_ff / f_rr - 1.0)
+        ),
+        _ => String::new(),
+    };
     row(
         "peak lateral (flange) force in hunting, RR vs FF (kN)",
         "FF lower: the flexibilities cushion the impact".into(),
@@ -444,14 +467,14 @@ fn comparison(h: &mut String, r: &StudyResults) {
          load cambers the flexible wheel's rim (about 0.8 mrad, the rim–rail angles above), which \
          moves the centred contact toward the field side (Figure 8) and lowers the small-amplitude \
          equivalent conicity of S1002 on 60E1 1:40 (0.59 to 0.35 at 0.5 mm); a rigid coach on rails \
-         inclined 0.8 mrad more also decays where RR hunts (docs/study.md). (5) FF's flange \
-         impacts are not converged at the study's 1e-4 s step: at 400 km/h (FASTSIM, 3 s) the \
-         leading wheels' peak lateral force is 482–517 kN at 1e-4 s and 91–93 kN at 5e-5 s \
-         (RR 83 kN at both; FR and RF within 5 %), while the limit cycle is the same (13.2 and \
-         13.4 mm). The rim section and the rail head, both light, meet in the explicit coupling \
-         of the stiff flange contact; the FF peak force above is the coupling's, not the \
-         impact's, and FF's peak against RR's is to be read from runs at 5e-5 s.</p>",
+         inclined 0.8 mrad more also decays where RR hunts (docs/study.md). (5) Steps: FF's hunting runs take 5e-5 s, the others \
+         1e-4 s. The rim section and the rail head, both light, meet in the stiff flange contact, \
+         whose coupled mode (near 2 kHz) the explicit coupling resolves at 5e-5 s but not at \
+         1e-4 s: at 400 km/h (FASTSIM, 3 s) the leading wheels' peak normal force is 446–459 kN \
+         at 1e-4 s against 123–127 kN at 5e-5 s and at 2.5e-5 s, the limit cycle 13.16 against \
+         13.39 mm (RR, FR and RF within 5 % at both steps).</p>",
     );
+    h.push_str(&cushion);
 }
 
 /// Whether bracket `a` lies wholly at or below bracket `b` (None: either has an open end).
