@@ -410,17 +410,6 @@ fn comparison(h: &mut String, r: &StudyResults) {
             },
         );
     }
-    let peak = |n: &str| {
-        cfg(n).and_then(|c| {
-            c.hunting
-                .speeds
-                .iter()
-                .filter(|s| s.hunting)
-                .filter_map(|s| s.max_lateral_force_kn)
-                .reduce(f64::max)
-        })
-    };
-    let (rr, ff) = (peak("RR"), peak("FF"));
     // The hunting run of each with its largest lateral force: (kN, amplitude mm, km/h).
     let peak_run = |n: &str| {
         cfg(n).and_then(|c| {
@@ -428,12 +417,13 @@ fn comparison(h: &mut String, r: &StudyResults) {
                 .speeds
                 .iter()
                 .filter(|s| s.hunting)
-                .filter_map(|s| Some((s.max_lateral_force_kn?, s.amplitude_mm?, s.kmh)))
+                .filter_map(|s| Some((s.max_lateral_force_kn?, s.amplitude_mm, s.kmh)))
                 .reduce(|a, b| if b.0 > a.0 { b } else { a })
         })
     };
+    let (rr, ff) = (peak_run("RR").map(|r| r.0), peak_run("FF").map(|r| r.0));
     let cushion = match (peak_run("RR"), peak_run("FF")) {
-        (Some((f_rr, a_rr, v_rr)), Some((f_ff, a_ff, v_ff))) if f_ff > f_rr => format!(
+        (Some((f_rr, Some(a_rr), v_rr)), Some((f_ff, Some(a_ff), v_ff))) if f_ff > f_rr => format!(
             "<p><b>Peak flange force.</b> FF's largest lateral force in hunting, {f_ff:.1} kN at \
              {v_ff:.0} km/h, is {:.0} % above RR's, {f_rr:.1} kN at {v_rr:.0} km/h: the \
              flexibilities do not cushion the impact here. The likely cause: they let the \
