@@ -105,6 +105,64 @@ fn a_coarse_rr_study_writes_report_and_results() {
         w1 > 0.0 && (w1 - w2).abs() < 1e-3 * w1,
         "runs' wall time {w1} s, read back {w2} s"
     );
+    // Packed (each hunting run's scenario, summary and phase portrait) and resumed in the
+    // archive, as on another machine: the hunting runs are read back with the same results and
+    // portraits, and the centred run, not packed, runs again.
+    let archive = scratch("study-rr-packed");
+    let pack = |from: &std::path::Path, to: &std::path::Path| {
+        railcosim()
+            .args(["study", "pack"])
+            .arg(from)
+            .arg("--to")
+            .arg(to)
+            .output()
+            .expect("railcosim runs")
+    };
+    let out = pack(&dir, &archive);
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{e}");
+    assert!(
+        e.contains(&format!("packed {} finished hunting runs", speeds.len())),
+        "{e}"
+    );
+    assert!(e.contains("not packed: RR/centred"), "{e}");
+    for s in speeds {
+        let run = archive.join(format!("RR/hunting-{:.0}kmh", s["kmh"].as_f64().unwrap()));
+        assert!(run.join("portrait.csv").is_file() && !run.join("timeseries.csv").exists());
+    }
+    let out = coarse_rr(&archive, "1", "--resume");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r4: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(archive.join("results.json")).expect("results.json")).unwrap();
+    assert_eq!(r4["runs_reused"].as_u64(), Some(speeds.len() as u64));
+    let h4 = &r4["configurations"]["RR"]["hunting"];
+    assert_eq!(h4["critical_speed_kmh"], hunting["critical_speed_kmh"]);
+    for (a, b) in h4["speeds"].as_array().unwrap().iter().zip(speeds) {
+        for key in ["kmh", "hunting", "amplitude_mm", "frequency_hz", "max_lateral_force_kn"] {
+            assert_eq!(a[key], b[key], "{key}");
+        }
+    }
+    let png = |d: &std::path::Path| {
+        std::fs::metadata(d.join("phase_portraits.png"))
+            .expect("portraits")
+            .len() as f64
+    };
+    let (full, packed) = (png(&dir), png(&archive));
+    assert!(
+        (packed / full - 1.0).abs() < 0.1,
+        "phase portraits {full} B, from the pack {packed} B"
+    );
+    // A folder with a run's full output is not packed over, nor the study's own folder.
+    let out = pack(&archive, &dir);
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && e.contains("holds more than a packed run"),
+        "{e}"
+    );
+    assert!(dir.join("RR/hunting-400kmh/timeseries.csv").is_file());
+    let out = pack(&dir, &dir);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("own folder"));
+
     // A finished run of another scenario is not taken for this one: with 1.5 s per hunting
     // run the hunting runs run again, and only the (unchanged) centred run is read back.
     let out = again("1.5");

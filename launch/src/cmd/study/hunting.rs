@@ -89,14 +89,11 @@ pub fn run(study: &Study, config: Config, kmh: f64, dir: &Path, sweep: bool) -> 
     let summary = study.execute("hunting", &sets, dir)?;
     let results = &summary.results;
     let ok = summary.error.is_none();
-    let portrait = Table::read_csv(&dir.join("timeseries.csv"))
-        .ok()
-        .and_then(|t| Some((t.series("ws1.y")?, t.series("ws1.y_dot")?)))
-        .map(|(y, v)| {
-            let start = y.len() / 2;
-            y[start..].iter().zip(&v[start..]).map(|(y, v)| (y * 1e3, *v)).collect()
-        })
-        .unwrap_or_default();
+    let portrait = portrait(dir)
+        .unwrap_or_default()
+        .iter()
+        .map(|&[_, y, v]| (y * 1e3, v))
+        .collect();
     Ok(HuntPoint {
         kmh,
         hunting: ok && results.get("hunting").and_then(|v| v.as_bool()).unwrap_or(false),
@@ -112,6 +109,34 @@ pub fn run(study: &Study, config: Config, kmh: f64, dir: &Path, sweep: bool) -> 
         sweep,
         portrait,
     })
+}
+
+/// What a packed hunting run keeps of its time histories (`railcosim study pack`): `t` (s),
+/// `ws1.y` (m) and `ws1.y_dot` (m/s) over the last half of the run, the report's phase portrait.
+pub const PORTRAIT_FILE: &str = "portrait.csv";
+
+/// The phase portrait of the hunting run in `dir`, rows [t s, ws1.y m, d(ws1.y)/dt m/s] over
+/// the last half of the run: from its `timeseries.csv`, or, for a packed run, which has none,
+/// from its [`PORTRAIT_FILE`]. None if neither can be read.
+pub fn portrait(dir: &Path) -> Option<Vec<[f64; 3]>> {
+    let (table, whole_run) = match Table::read_csv(&dir.join("timeseries.csv")) {
+        Ok(t) => (t, true),
+        Err(_) => (Table::read_csv(&dir.join(PORTRAIT_FILE)).ok()?, false),
+    };
+    let (t, y, v) = (table.series("t")?, table.series("ws1.y")?, table.series("ws1.y_dot")?);
+    let start = if whole_run { y.len() / 2 } else { 0 };
+    Some((start..y.len()).map(|i| [t[i], y[i], v[i]]).collect())
+}
+
+/// Writes `rows` of [`portrait`] as [`PORTRAIT_FILE`] in `dir`, six significant digits (far
+/// below a plot's resolution; the packed file is about a third of the full precision's size).
+pub fn write_portrait(dir: &Path, rows: &[[f64; 3]]) -> std::io::Result<()> {
+    use std::fmt::Write as _;
+    let mut text = String::from("t,ws1.y,ws1.y_dot\n");
+    for [t, y, v] in rows {
+        let _ = writeln!(text, "{t:.5},{y:.5e},{v:.5e}");
+    }
+    std::fs::write(dir.join(PORTRAIT_FILE), text)
 }
 
 /// The bracket [decays, hunts] of the critical speed, km/h (None: that end is not known).
@@ -259,5 +284,36 @@ mod tests {
         let mut known = vec![point(330.0, 500.0), point(400.0, 500.0)];
         let b = bisect(&mut known, 100.0, 5.0, |v| Ok(point(v, 500.0))).unwrap();
         assert_eq!(b, [Some(400.0), None]);
+    }
+
+    /// The portrait is the last half of the run; a packed run gives the same portrait from
+    /// its portrait.csv, to six significant digits.
+    #[test]
+    fn a_packed_portrait_reads_back_as_the_last_half_of_the_run() {
+        let root = std::env::temp_dir().join(format!("railcosim-portrait-{}", std::process::id()));
+        let (full, packed) = (root.join("full"), root.join("packed"));
+        std::fs::create_dir_all(&full).unwrap();
+        std::fs::create_dir_all(&packed).unwrap();
+        let mut table = Table::new(vec!["t".into(), "ws1.x".into(), "ws1.y".into(), "ws1.y_dot".into()]);
+        let w = 2.0 * std::f64::consts::PI * 5.6;
+        for i in 0..=1000 {
+            let t = i as f64 * 1e-3;
+            table.push(vec![t, 91.7 * t, 9.3e-3 * (w * t).sin(), 9.3e-3 * w * (w * t).cos()]);
+        }
+        table.write_csv(&full.join("timeseries.csv")).unwrap();
+        let from_run = portrait(&full).unwrap();
+        assert_eq!(from_run.len(), 501);
+        assert_eq!(from_run[0][0], 0.5);
+        assert_eq!(from_run[500], [1.0, 9.3e-3 * w.sin(), 9.3e-3 * w * w.cos()]);
+        assert!(portrait(&packed).is_none(), "nothing to read yet");
+        write_portrait(&packed, &from_run).unwrap();
+        let read_back = portrait(&packed).unwrap();
+        assert_eq!(read_back.len(), from_run.len());
+        for (a, b) in read_back.iter().zip(&from_run) {
+            for k in 0..3 {
+                assert!((a[k] - b[k]).abs() <= 6e-6 * b[k].abs().max(1e-3), "{a:?} vs {b:?}");
+            }
+        }
+        std::fs::remove_dir_all(&root).unwrap();
     }
 }

@@ -11,11 +11,13 @@
 //!
 //! Rooms: [`config`] (the configurations as scenario keys), [`centred`] and [`hunting`] (one
 //! run each and what is read from it; the bisection), [`paper`] (the paper's figures),
-//! [`report`] (HTML and the figures).
+//! [`report`] (HTML and the figures), [`pack`] (a study's finished runs, small, to go on
+//! elsewhere with `--resume`).
 
 pub mod centred;
 pub mod config;
 pub mod hunting;
+pub mod pack;
 pub mod paper;
 pub mod profiles;
 pub mod report;
@@ -40,6 +42,9 @@ pub enum StudyCmd {
     /// Kaiser (2012) §3: RR, FR, RF and FF in centred running at 200 km/h and permanent
     /// hunting, with the critical speeds, as report.html and results.json.
     Kaiser2012(Kaiser2012Args),
+    /// The finished hunting runs of a study folder, packed small (scenario, summary, phase
+    /// portrait) to go on with `--resume` on another machine or another day.
+    Pack(pack::PackArgs),
 }
 
 #[derive(Debug, Args)]
@@ -97,6 +102,7 @@ pub struct Kaiser2012Args {
 pub fn command(cmd: &StudyCmd) -> anyhow::Result<()> {
     match cmd {
         StudyCmd::Kaiser2012(a) => kaiser2012(a),
+        StudyCmd::Pack(a) => pack::pack(a),
     }
 }
 
