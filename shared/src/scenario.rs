@@ -393,6 +393,16 @@ impl Section<'_> {
     }
 }
 
+/// Default `run.stall_timeout`, s: no step of FASTSIM, Hertz or the rigid bodies takes near it.
+pub const STALL_TIMEOUT_S: f64 = 1.5;
+
+/// Default `run.stall_timeout` with `contact.model = "bem"`, s. The BEM's longest single step
+/// is its fallback march (a pseudo-time march when the tangential iteration runs out of its
+/// budget, in hard flange impacts): in FF hunting at 340 and 350 km/h (5e-5 s, 2-core EPYC,
+/// 2026-12-24) one contact process took up to 1.24–1.33 s for one step, and a 10 s run was
+/// declared hung at 7.18 s with the 1.5 s of [`STALL_TIMEOUT_S`] (docs/study.md).
+pub const BEM_STALL_TIMEOUT_S: f64 = 10.0;
+
 /// The `[run]` section, shared by all processes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunConfig {
@@ -402,7 +412,8 @@ pub struct RunConfig {
     pub step: f64,
     /// Interval of the recorded time histories, s (a multiple of the step is used).
     pub output_interval: f64,
-    /// A run with no step progress for this long is declared hung, s.
+    /// A run with no step progress for this long is declared hung, s (default
+    /// [`STALL_TIMEOUT_S`], [`BEM_STALL_TIMEOUT_S`] with the BEM contact).
     pub stall_timeout: f64,
     /// Time allowed for all processes to start and report ready, s.
     pub ready_timeout: f64,
@@ -418,7 +429,12 @@ impl RunConfig {
         let duration = s.f64("duration", 1.0, Range::Positive, "s")?;
         let step = s.f64("step", 1e-4, Range::Positive, "s")?;
         let output_interval = s.f64("output_interval", step, Range::Positive, "s")?;
-        let stall_timeout = s.f64("stall_timeout", 1.5, Range::Positive, "s")?;
+        // The BEM's rare fallback march in a hard flange impact takes one contact process
+        // over a second for one step (FF hunting, 5e-5 s: up to 1.33 s on a 2-core EPYC);
+        // a hang is still seen within seconds.
+        let bem = doc.section("contact").string("model", "").is_ok_and(|m| m == "bem");
+        let default_stall = if bem { BEM_STALL_TIMEOUT_S } else { STALL_TIMEOUT_S };
+        let stall_timeout = s.f64("stall_timeout", default_stall, Range::Positive, "s")?;
         let ready_timeout = s.f64("ready_timeout", 60.0, Range::Positive, "s")?;
         let names = crate::participant::Transport::NAMES;
         let transport = if s.has("transport") {
@@ -539,6 +555,20 @@ mod tests {
         assert!(c.usize("negative", 0, 0, usize::MAX).is_err());
         let e = c.usize("limit", 0, 0, 5).unwrap_err();
         assert!(e.to_string().contains("7 is out of range"), "{e}");
+    }
+
+    /// The BEM's default stall timeout is its own; a stated one wins for every model.
+    #[test]
+    fn the_bem_waits_longer_before_a_run_is_declared_hung() {
+        let stall = |text: &str| {
+            RunConfig::from_doc(&ScenarioDoc::parse(text, "s.toml").unwrap())
+                .unwrap()
+                .stall_timeout
+        };
+        assert_eq!(stall("[run]\nduration = 1\n"), STALL_TIMEOUT_S);
+        assert_eq!(stall("[contact]\nmodel = \"fastsim\"\n"), STALL_TIMEOUT_S);
+        assert_eq!(stall("[contact]\nmodel = \"bem\"\n"), BEM_STALL_TIMEOUT_S);
+        assert_eq!(stall("[run]\nstall_timeout = 3\n[contact]\nmodel = \"bem\"\n"), 3.0);
     }
 
     #[test]

@@ -73,7 +73,7 @@ pub fn pack(a: &PackArgs) -> anyhow::Result<()> {
             if !run.starts_with("hunting-") {
                 skipped.push(Skipped {
                     run: name,
-                    why: "not a hunting run (a later sitting runs it again)".into(),
+                    why: "not a hunting run; a later sitting runs it again".into(),
                 });
                 continue;
             }
@@ -84,7 +84,7 @@ pub fn pack(a: &PackArgs) -> anyhow::Result<()> {
                 }
                 Ok(None) => skipped.push(Skipped {
                     run: name,
-                    why: "not finished well (a later sitting runs it again)".into(),
+                    why: "not finished well; a later sitting runs it again".into(),
                 }),
                 Err(e) => return Err(e.context(format!("study pack: run {}", src.display()))),
             }
@@ -109,7 +109,7 @@ pub fn pack(a: &PackArgs) -> anyhow::Result<()> {
         eprintln!("  {run:<24} {w:>7.1} s");
     }
     for s in &skipped {
-        eprintln!("  not packed: {} ({})", s.run, s.why);
+        eprintln!("  not packed: {}: {}", s.run, s.why);
     }
     eprintln!(
         "go on elsewhere: copy {} to a folder DIR, then `railcosim study kaiser2012 --out DIR --resume` with the same settings",
