@@ -398,9 +398,9 @@ pub const STALL_TIMEOUT_S: f64 = 1.5;
 
 /// Default `run.stall_timeout` with `contact.model = "bem"`, s. The BEM's longest single step
 /// is its fallback march (a pseudo-time march when the tangential iteration runs out of its
-/// budget, in hard flange impacts): in FF hunting at 340 and 350 km/h (5e-5 s, 2-core EPYC,
-/// 2026-12-24) one contact process took up to 1.24–1.33 s for one step, and a 10 s run was
-/// declared hung at 7.18 s with the 1.5 s of [`STALL_TIMEOUT_S`] (docs/study.md).
+/// budget, in hard flange impacts): in FF hunting at 330–360 km/h (5e-5 s, 2-core EPYC,
+/// 2026-12-24) one contact process took 1.1–2.0 s for one step, and two 10 s runs were
+/// declared hung at 7.18 and 7.67 s with the 1.5 s of [`STALL_TIMEOUT_S`] (docs/study.md).
 pub const BEM_STALL_TIMEOUT_S: f64 = 10.0;
 
 /// The `[run]` section, shared by all processes.
@@ -430,7 +430,7 @@ impl RunConfig {
         let step = s.f64("step", 1e-4, Range::Positive, "s")?;
         let output_interval = s.f64("output_interval", step, Range::Positive, "s")?;
         // The BEM's rare fallback march in a hard flange impact takes one contact process
-        // over a second for one step (FF hunting, 5e-5 s: up to 1.33 s on a 2-core EPYC);
+        // over a second for one step (FF hunting, 5e-5 s: up to 1.99 s on a 2-core EPYC);
         // a hang is still seen within seconds.
         let bem = doc.section("contact").string("model", "").is_ok_and(|m| m == "bem");
         let default_stall = if bem { BEM_STALL_TIMEOUT_S } else { STALL_TIMEOUT_S };
