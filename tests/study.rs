@@ -82,6 +82,9 @@ fn a_coarse_rr_study_writes_report_and_results() {
     assert!(from < p && p < to && to - from < 40.0, "{g}");
     assert_eq!(g["rim_roll_mrad"], g["ws_roll_mrad"]);
     assert!(html.contains("Figure 8"));
+    // The reasons the figures differ quote RR's critical speed as this study measured it.
+    let rr_critical = format!("critical speed in this study is ({lo:.0}, {hi:.0}] km/h");
+    assert!(html.contains(&rr_critical), "the report does not say {rr_critical:?}");
     assert_eq!(r["paper"]["rim_rail_angle_mrad"]["RR"], 25.0);
     assert_eq!(r["runs_reused"], 0);
 
