@@ -108,6 +108,10 @@ fn a_coarse_rr_study_writes_report_and_results() {
         w1 > 0.0 && (w1 - w2).abs() < 1e-3 * w1,
         "runs' wall time {w1} s, read back {w2} s"
     );
+    // The resumed study's report gives the runs' wall time, the study's, beside its own.
+    let html = std::fs::read_to_string(dir.join("report.html")).expect("report.html");
+    let runs_wall = format!("the {runs} read back from earlier sittings included: {w2:.0} s");
+    assert!(html.contains(&runs_wall), "the report does not say {runs_wall:?}");
     // Packed (each hunting run's scenario, summary and phase portrait) and resumed in the
     // archive, as on another machine: the hunting runs are read back with the same results and
     // portraits, and the centred run, not packed, runs again.

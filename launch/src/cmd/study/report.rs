@@ -59,10 +59,22 @@ pub fn write(root: &Path, r: &StudyResults) -> anyhow::Result<PathBuf> {
          th{background:#eee}td:first-child,th:first-child{text-align:left}img{max-width:100%}\
          code{background:#f4f4f4;padding:1px 4px}</style></head><body>",
     );
+    // A resumed study's own command may take seconds; its runs' wall time is the study's.
+    let runs_wall = if r.runs_reused > 0 {
+        format!(
+            " Every run's own wall time added up, the {} read back from earlier sittings \
+             included: {:.0} s ({:.1} h).",
+            r.runs_reused,
+            r.runs_wall_time_s,
+            r.runs_wall_time_s / 3600.0
+        )
+    } else {
+        String::new()
+    };
     let _ = write!(
         h,
         "<h1>RR, FR, RF and FF side by side (Kaiser 2012, §3)</h1>\
-         <p>Made by <code>{}</code> in {:.0} s wall time. Settings: <code>{}</code>. \
+         <p>Made by <code>{}</code> in {:.0} s wall time.{runs_wall} Settings: <code>{}</code>. \
          Every run is a run folder beside this report (<code>&lt;config&gt;/centred</code>, \
          <code>&lt;config&gt;/hunting-&lt;v&gt;kmh</code>).</p>",
         esc(&r.command),
