@@ -457,8 +457,8 @@ fn comparison(h: &mut String, r: &StudyResults) {
     );
     h.push_str("</table>");
     // RR's absolute critical speed, as this study measured it (it depends on the contact
-    // model and the run length: FASTSIM in 3 s runs and the BEM in 10 s runs differ by about
-    // 25 km/h, docs/study.md).
+    // model and the run length: FASTSIM in 3 s runs and the BEM in 10 s runs differ by
+    // 17–30 km/h, docs/study.md).
     let rr_critical = match rr_bracket {
         Some(b @ [Some(_), Some(_)]) => format!(
             "our RR coach's nonlinear critical speed in this study is {}",
@@ -477,8 +477,8 @@ fn comparison(h: &mut String, r: &StudyResults) {
         "<p><b>Why the figures differ.</b> (1) Vehicle parameters: ours are the Manchester \
          benchmark coach's, the paper's come from its references [1, 2]; absolute critical speeds \
          and hunting amplitudes differ for that reason alone ({rr_critical}, the paper's RR does \
-         not hunt below 390 km/h), so the \
-         comparison is of orderings between configurations. (2) Creepage state: our centred \
+         not hunt below 390 km/h), so the comparison is of orderings between configurations. \
+         (2) Creepage state: our centred \
          runs roll freely (the creepages follow from the motion), the paper's patches have a \
          prescribed spin; the power density maxima scale with the slip. (3) Contact model: the \
          runs' contact model is in the settings above (FASTSIM's parabolic pressure on one \
